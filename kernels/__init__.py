@@ -1,0 +1,15 @@
+"""Warp kernels of warpsph: the physics only (no orchestration, no I/O).
+
+The SPH smoothing function W is called a *smoothing function* here, because "kernel" already
+means a Warp kernel. Equation numbers refer to Veen & Gourlay, "An investigation of slam events
+in two dimensions using SPH" (the paper in shared/seed), as corrected in DESIGN.md.
+
+    smoothing.py  W and dW/dr: truncated Gaussian (eq. 4), Wendland C2
+    eos.py        Tait equation of state (eq. 9-10) and its inverse
+    rates.py      continuity (eq. 8) + momentum with artificial viscosity (eq. 11-13)
+    ghosts.py     ghost (mirror) particles for free-slip walls (paper section 2.6)
+    mls.py        MLS density re-initialisation (eq. 14), Shepard fallback
+    integrate.py  time-integration updates (predictor-corrector, Verlet)
+    probes.py     pressure probes, wave gauges, surge front
+    reduce.py     adaptive time step and health checks
+"""

@@ -1,0 +1,108 @@
+"""Ghost (mirror) particles for free-slip walls (paper section 2.6).
+
+A fluid particle within the support radius of a wall gets a mirror image on the other side. The
+ghost has the tangential velocity of its parent and the opposite normal velocity relative to the
+wall, u_g = u_a - 2((u_a - u_w) . n) n. Near a tank corner (two perpendicular walls both within
+reach) a double mirror fills the quadrant behind the corner.
+
+Pressure of a ghost, two variants (DESIGN.md section 1):
+  mirror:      P_g = P_a, rho_g = rho_a (the paper's ghosts);
+  hydrostatic: P_g = P_a + rho0 g . (x_g - x_a), rho_g from the inverse EOS, so that a still
+               fluid sees the hydrostatic pressure continued through the wall and the bottom
+               layer is held up instead of sagging through the floor.
+"""
+import warp as wp
+
+from .eos import TaitEOS, tait_density
+from .neighbours import OWNER_WALL, NeighbourSet, planar
+
+
+@wp.func
+def emit_ghost(
+    nb: NeighbourSet,
+    counter: wp.array(dtype=int),
+    first_slot: int,
+    capacity: int,
+    xg: wp.vec2,
+    vg: wp.vec2,
+    rho_g: float,
+    p_g: float,
+    m_g: float,
+    owner: int,
+):
+    slot = wp.atomic_add(counter, 0, 1)
+    # Past capacity the ghost is dropped; the host sees counter > capacity, grows and redoes.
+    if slot < capacity:
+        s = first_slot + slot
+        nb.x[s] = wp.vec3(xg[0], xg[1], 0.0)
+        nb.v[s] = vg
+        nb.rho[s] = rho_g
+        nb.p[s] = p_g
+        nb.m[s] = m_g
+        nb.owner[s] = owner
+
+
+@wp.func
+def reflect_velocity(u: wp.vec2, u_wall: wp.vec2, n: wp.vec2) -> wp.vec2:
+    return u - 2.0 * wp.dot(u - u_wall, n) * n
+
+
+_CACHE = {}
+
+
+def wall_ghost_kernel(hydrostatic: bool):
+    """Ghosts about straight walls given as lines (point, inward unit normal), static walls."""
+    if hydrostatic in _CACHE:
+        return _CACHE[hydrostatic]
+
+    @wp.func
+    def ghost_state(eos: TaitEOS, gravity: wp.vec2, xa: wp.vec2, xg: wp.vec2, rho_a: float, p_a: float):
+        if wp.static(hydrostatic):
+            p_g = p_a + eos.rho0 * wp.dot(gravity, xg - xa)
+            return wp.vec2(tait_density(eos, p_g), p_g)
+        return wp.vec2(rho_a, p_a)
+
+    @wp.kernel(module="unique")
+    def mirror_fluid_about_walls(
+        nb: NeighbourSet,
+        n_fluid: int,
+        plane_point: wp.array(dtype=wp.vec2),
+        plane_normal: wp.array(dtype=wp.vec2),
+        corner_first: wp.array(dtype=int),
+        corner_second: wp.array(dtype=int),
+        radius: float,
+        eos: TaitEOS,
+        gravity: wp.vec2,
+        counter: wp.array(dtype=int),
+        capacity: int,
+    ):
+        a = wp.tid()
+        xa = planar(nb.x[a])
+        va = nb.v[a]
+        rho_a = nb.rho[a]
+        p_a = nb.p[a]
+        m_a = nb.m[a]
+        zero = wp.vec2(0.0, 0.0)
+        for k in range(plane_point.shape[0]):
+            n = plane_normal[k]
+            d = wp.dot(xa - plane_point[k], n)
+            if d > 0.0 and d < radius:
+                xg = xa - 2.0 * d * n
+                state = ghost_state(eos, gravity, xa, xg, rho_a, p_a)
+                emit_ghost(nb, counter, n_fluid, capacity, xg, reflect_velocity(va, zero, n),
+                           state[0], state[1], m_a, OWNER_WALL)
+        for c in range(corner_first.shape[0]):
+            i = corner_first[c]
+            j = corner_second[c]
+            ni = plane_normal[i]
+            nj = plane_normal[j]
+            di = wp.dot(xa - plane_point[i], ni)
+            dj = wp.dot(xa - plane_point[j], nj)
+            if di > 0.0 and di < radius and dj > 0.0 and dj < radius:
+                xg = xa - 2.0 * di * ni - 2.0 * dj * nj
+                state = ghost_state(eos, gravity, xa, xg, rho_a, p_a)
+                vg = reflect_velocity(reflect_velocity(va, zero, ni), zero, nj)
+                emit_ghost(nb, counter, n_fluid, capacity, xg, vg, state[0], state[1], m_a, OWNER_WALL)
+
+    _CACHE[hydrostatic] = mirror_fluid_about_walls
+    return mirror_fluid_about_walls

@@ -1,0 +1,92 @@
+"""Probe kernels: pressure at points, free-surface height at wave gauges, extreme positions."""
+import math
+
+import warp as wp
+
+from .neighbours import OWNER_FLUID, NeighbourSet, planar
+
+# Below this kernel coverage sum_b V_b W_ab a probe point is taken as dry (atmospheric, P = 0).
+DRY_COVERAGE = wp.constant(0.1)
+SQRT_PI = wp.constant(math.sqrt(math.pi))
+
+_CACHE = {}
+
+
+def shepard_pressure_kernel(smoothing):
+    """P(x) = sum_b V_b P_b W(x - x_b) / sum_b V_b W(x - x_b) over fluid and ghosts (Shepard)."""
+    if smoothing.name in _CACHE:
+        return _CACHE[smoothing.name]
+    w = smoothing.w
+
+    @wp.kernel(module="unique")
+    def shepard_pressure(nb: NeighbourSet, points: wp.array(dtype=wp.vec3), h: float,
+                         radius: float, pressure: wp.array(dtype=float)):
+        i = wp.tid()
+        xi = points[i]
+        radius2 = radius * radius
+        coverage = float(0.0)
+        weighted = float(0.0)
+        b = int(0)
+        query = wp.hash_grid_query(nb.grid, xi, radius)
+        while wp.hash_grid_query_next(query, b):
+            r_ab = planar(xi - nb.x[b])
+            r2 = wp.dot(r_ab, r_ab)
+            if r2 < radius2:
+                vw = nb.m[b] / nb.rho[b] * wp.static(w)(wp.sqrt(r2), h)
+                coverage += vw
+                weighted += vw * nb.p[b]
+        if coverage > DRY_COVERAGE:
+            pressure[i] = weighted / coverage
+        else:
+            pressure[i] = 0.0
+
+    _CACHE[smoothing.name] = shepard_pressure
+    return shepard_pressure
+
+
+@wp.kernel
+def wave_gauge_height(
+    x: wp.array(dtype=wp.vec2),
+    m: wp.array(dtype=float),
+    rho: wp.array(dtype=float),
+    gauge_x: wp.array(dtype=float),
+    width: float,
+    height: wp.array(dtype=float),
+):
+    """Water height at x_g as the water volume per unit length over the gauge,
+    h(x_g) = sum_a V_a G(x_a - x_g), G a unit-area 1D Gaussian of width `width` cut at 3 widths.
+    Counting volume (not the highest particle) makes the gauge insensitive to lone droplets."""
+    a = wp.tid()
+    xa = x[a][0]
+    va = m[a] / rho[a]
+    for g in range(gauge_x.shape[0]):
+        s = (xa - gauge_x[g]) / width
+        if wp.abs(s) < 3.0:
+            wp.atomic_add(height, g, va * wp.exp(-s * s) / (width * SQRT_PI))
+
+
+@wp.kernel
+def connected_extreme(
+    nb: NeighbourSet,
+    box_lo: wp.vec2,
+    box_hi: wp.vec2,
+    axis: int,
+    connect_radius: float,
+    extreme: wp.array(dtype=float),
+):
+    """Largest coordinate `axis` of the fluid particles inside a box that have at least one fluid
+    neighbour within `connect_radius` (surge front on the floor, residual column at a wall):
+    isolated droplets do not count."""
+    a = wp.tid()
+    xa = nb.x[a]
+    if xa[0] < box_lo[0] or xa[0] > box_hi[0] or xa[1] < box_lo[1] or xa[1] > box_hi[1]:
+        return
+    r2max = connect_radius * connect_radius
+    b = int(0)
+    query = wp.hash_grid_query(nb.grid, xa, connect_radius)
+    while wp.hash_grid_query_next(query, b):
+        if b != a and nb.owner[b] == OWNER_FLUID:
+            d = xa - nb.x[b]
+            if wp.dot(d, d) < r2max:
+                wp.atomic_max(extreme, 0, xa[axis])
+                return

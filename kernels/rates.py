@@ -1,0 +1,85 @@
+"""Continuity (paper eq. 8) and momentum with artificial viscosity (eq. 11-13) in one neighbour pass.
+
+    drho_a/dt = sum_b m_b (u_a - u_b) . grad_a W_ab                                   (eq. 8)
+    du_a/dt   = -sum_b m_b (P_a/rho_a^2 + P_b/rho_b^2 + Pi_ab) grad_a W_ab + g         (eq. 11)
+    Pi_ab     = (-alpha c_ab mu_ab + beta mu_ab^2) / rho_ab   if u_ab . r_ab < 0       (eq. 12)
+    mu_ab     = h u_ab . r_ab / (r_ab^2 + eps h^2)                                      (eq. 13)
+
+The sum runs over fluid and ghost neighbours. The kernel is specialised at compile time on the
+smoothing function, on whether the scene has viscosity (alpha or beta > 0) and on whether it has
+bodies, so a scene pays only for the terms it uses.
+"""
+import warp as wp
+
+from .eos import TaitEOS, tait_sound_speed
+from .neighbours import NeighbourSet, planar
+
+_CACHE = {}
+
+
+def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool):
+    key = (smoothing.name, viscosity, body_coupling)
+    if key in _CACHE:
+        return _CACHE[key]
+    dw = smoothing.dw
+
+    @wp.kernel(module="unique")
+    def continuity_momentum(
+        nb: NeighbourSet,
+        eos: TaitEOS,
+        h: float,
+        radius: float,
+        alpha: float,
+        beta: float,
+        eps: float,
+        gravity: wp.vec2,
+        drho_dt: wp.array(dtype=float),
+        accel: wp.array(dtype=wp.vec2),
+        mu_max: wp.array(dtype=float),
+        body_force: wp.array(dtype=wp.vec2),
+    ):
+        a = wp.tid()
+        xa = nb.x[a]
+        va = nb.v[a]
+        rho_a = nb.rho[a]
+        pa_term = nb.p[a] / (rho_a * rho_a)
+        c_a = tait_sound_speed(eos, rho_a)
+        radius2 = radius * radius
+        eps_h2 = eps * h * h
+
+        drho = float(0.0)
+        acc = wp.vec2(0.0, 0.0)
+        mu_abs_max = float(0.0)
+        b = int(0)
+        query = wp.hash_grid_query(nb.grid, xa, radius)
+        while wp.hash_grid_query_next(query, b):
+            r_ab = planar(xa - nb.x[b])
+            r2 = wp.dot(r_ab, r_ab)
+            if r2 < radius2 and b != a:
+                r = wp.sqrt(r2)
+                grad_w = r_ab * (wp.static(dw)(r, h) / r)
+                m_b = nb.m[b]
+                rho_b = nb.rho[b]
+                u_ab = va - nb.v[b]
+                drho += m_b * wp.dot(u_ab, grad_w)
+                ur = wp.dot(u_ab, r_ab)
+                mu = h * ur / (r2 + eps_h2)
+                mu_abs_max = wp.max(mu_abs_max, wp.abs(mu))
+                coef = pa_term + nb.p[b] / (rho_b * rho_b)
+                if wp.static(viscosity):
+                    if ur < 0.0:
+                        c_ab = 0.5 * (c_a + tait_sound_speed(eos, rho_b))
+                        coef += (-alpha * c_ab * mu + beta * mu * mu) / (0.5 * (rho_a + rho_b))
+                acc_ab = -m_b * coef * grad_w
+                acc += acc_ab
+                if wp.static(body_coupling):
+                    k = nb.owner[b]
+                    if k >= 0:
+                        # Newton's third law: the body gets the opposite of what its ghost gives a.
+                        wp.atomic_sub(body_force, k, nb.m[a] * acc_ab)
+        drho_dt[a] = drho
+        accel[a] = acc + gravity
+        mu_max[a] = mu_abs_max
+
+    _CACHE[key] = continuity_momentum
+    return continuity_momentum

@@ -1,0 +1,53 @@
+"""Reductions: the adaptive time step and the health check of the fluid state."""
+import warp as wp
+
+from .eos import TaitEOS, tait_sound_speed
+
+
+@wp.kernel
+def time_step_limit(
+    accel: wp.array(dtype=wp.vec2),
+    mu_max: wp.array(dtype=float),
+    rho: wp.array(dtype=float),
+    eos: TaitEOS,
+    h: float,
+    dt_min: wp.array(dtype=float),
+):
+    """min over particles of the force criterion sqrt(h/|f_a|) and the acoustic-viscous criterion
+    h/(c_a + max_b |mu_ab|) (Monaghan & Kos 1999); the caller multiplies by the CFL number."""
+    i = wp.tid()
+    f = wp.length(accel[i])
+    dt_force = wp.sqrt(h / wp.max(f, 1.0e-12))
+    dt_cv = h / (tait_sound_speed(eos, rho[i]) + mu_max[i])
+    wp.atomic_min(dt_min, 0, wp.min(dt_force, dt_cv))
+
+
+HEALTH_NONFINITE = 0
+HEALTH_OUTSIDE = 1
+HEALTH_DENSITY = 2
+
+
+@wp.kernel
+def health_check(
+    x: wp.array(dtype=wp.vec2),
+    v: wp.array(dtype=wp.vec2),
+    rho: wp.array(dtype=float),
+    box_lo: wp.vec2,
+    box_hi: wp.vec2,
+    rho_lo: float,
+    rho_hi: float,
+    counts: wp.array(dtype=int),
+):
+    """Counts particles with non-finite state, outside the domain box, or density out of range."""
+    i = wp.tid()
+    xi = x[i]
+    vi = v[i]
+    ri = rho[i]
+    if not (wp.isfinite(xi[0]) and wp.isfinite(xi[1]) and wp.isfinite(vi[0]) and wp.isfinite(vi[1])
+            and wp.isfinite(ri)):
+        wp.atomic_add(counts, 0, 1)
+        return
+    if xi[0] < box_lo[0] or xi[1] < box_lo[1] or xi[0] > box_hi[0] or xi[1] > box_hi[1]:
+        wp.atomic_add(counts, 1, 1)
+    if ri < rho_lo or ri > rho_hi:
+        wp.atomic_add(counts, 2, 1)

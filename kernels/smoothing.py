@@ -1,0 +1,71 @@
+"""SPH smoothing functions W(r, h) and their radial derivatives dW/dr, in 2D.
+
+Each smoothing function is a small record (`Smoothing`) holding two `wp.func` and its support
+radius in units of h, so a kernel factory can specialise a Warp kernel on it at compile time
+(no branch on the choice inside the neighbour loop).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import warp as wp
+
+# Truncated Gaussian (paper eq. 4): cut at q = 3 and shifted so that W(3h) = 0, renormalised.
+GAUSSIAN_EXP9 = wp.constant(math.exp(-9.0))
+GAUSSIAN_NORM = wp.constant(1.0 / (math.pi * (1.0 - 10.0 * math.exp(-9.0))))
+# Wendland C2 in 2D (Wendland 1995; Dehnen & Aly 2012): support 2h.
+WENDLAND_NORM = wp.constant(7.0 / (4.0 * math.pi))
+
+
+@wp.func
+def gaussian_w(r: float, h: float) -> float:
+    """Paper eq. 4: (exp(-q^2) - exp(-9)) / (pi h^2 (1 - 10 exp(-9))), q = r/h < 3."""
+    q = r / h
+    if q >= 3.0:
+        return 0.0
+    return (wp.exp(-q * q) - GAUSSIAN_EXP9) * GAUSSIAN_NORM / (h * h)
+
+
+@wp.func
+def gaussian_dw(r: float, h: float) -> float:
+    """dW/dr of eq. 4: -2 q exp(-q^2) / (pi h^3 (1 - 10 exp(-9)))."""
+    q = r / h
+    if q >= 3.0:
+        return 0.0
+    return -2.0 * q * wp.exp(-q * q) * GAUSSIAN_NORM / (h * h * h)
+
+
+@wp.func
+def wendland_w(r: float, h: float) -> float:
+    """Wendland C2: 7/(4 pi h^2) (1 - q/2)^4 (2q + 1), q = r/h < 2."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    s = 1.0 - 0.5 * q
+    s2 = s * s
+    return WENDLAND_NORM * s2 * s2 * (2.0 * q + 1.0) / (h * h)
+
+
+@wp.func
+def wendland_dw(r: float, h: float) -> float:
+    """dW/dr of Wendland C2: -35 q (1 - q/2)^3 / (4 pi h^3)."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    s = 1.0 - 0.5 * q
+    return -5.0 * WENDLAND_NORM * q * s * s * s / (h * h * h)
+
+
+@dataclass(frozen=True)
+class Smoothing:
+    name: str
+    w: object  # wp.func (r, h) -> W
+    dw: object  # wp.func (r, h) -> dW/dr
+    support: float  # support radius / h
+
+
+SMOOTHING_FUNCTIONS = {
+    "gaussian": Smoothing("gaussian", gaussian_w, gaussian_dw, 3.0),
+    "wendland": Smoothing("wendland", wendland_w, wendland_dw, 2.0),
+}

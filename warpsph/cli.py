@@ -1,0 +1,112 @@
+"""The `warpsph` command line (Typer)."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.console import Console
+
+from .config import SceneError, load_scene_file
+from .scenes import scene_names, scene_path
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="warpsph: 2D weakly-compressible SPH for slamming, dam breaks and still tanks.")
+console = Console(stderr=True)
+
+
+def _fail(message: str, code: int = 2):
+    console.print(f"[bold red]error:[/] {message}")
+    raise typer.Exit(code)
+
+
+def _resolve_device(device: str) -> str:
+    import warp as wp
+
+    wp.config.quiet = True
+    wp.init()
+    available = [str(d) for d in wp.get_devices()]
+    aliases = {"cuda": "cuda:0"} if "cuda:0" in available else {}
+    name = aliases.get(device, device)
+    if name not in available:
+        _fail(f"--device {device!r} is not available here; allowed: {', '.join(available)}")
+    return name
+
+
+def _load(path: Path, resolution, t_end, sets) -> "Scene":
+    overrides = list(sets or [])
+    if resolution is not None:
+        overrides.append(f"numerics.resolution={resolution}")
+    if t_end is not None:
+        overrides.append(f"run.t_end={t_end}")
+    try:
+        return load_scene_file(path, overrides)
+    except SceneError as exc:
+        _fail(str(exc))
+
+
+def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool):
+    from .runner import RunStopped, run
+
+    device = _resolve_device(device)
+    out = out or Path("runs") / scene.name
+    progress = not quiet and console.is_terminal
+    console.print(f"[bold]{scene.name}[/]: resolution {scene.numerics.resolution:g} /m, "
+                  f"{scene.numerics.smoothing}, {scene.numerics.integrator}, t_end {scene.run.t_end:g} s, "
+                  f"device {device}, output {out}")
+    try:
+        result = run(scene, out, device=device, progress=progress, overwrite=overwrite)
+    except FileExistsError as exc:
+        _fail(str(exc))
+    except RunStopped as exc:
+        _fail(str(exc), code=1)
+    console.print(f"done: {result.particle_count} particles, {result.steps} steps, "
+                  f"{result.wall_time_s:.1f} s wall ({result.compile_time_s:.1f} s compile before), "
+                  f"{result.particle_steps_per_s:.3g} particle-steps/s, "
+                  f"{result.particles_outside} particles outside the tank; files in {result.out_dir}")
+    return result
+
+
+RESOLUTION = typer.Option(None, "--resolution", "-r", help="particles per metre (numerics.resolution)")
+T_END = typer.Option(None, "--t-end", help="simulated time [s] (run.t_end)")
+OUT = typer.Option(None, "--out", "-o", help="output directory [default: runs/<scene>]")
+DEVICE = typer.Option("cpu", "--device", help="Warp device: cpu, cuda, cuda:N")
+SET = typer.Option(None, "--set", help="override a scene field, KEY=VALUE (repeatable), e.g. fluid.depth=0.6")
+QUIET = typer.Option(False, "--quiet", "-q", help="no progress bar")
+OVERWRITE = typer.Option(False, "--overwrite", help="replace an existing output directory")
+
+
+@app.command("list")
+def list_scenes():
+    """List the named scenes, one line each."""
+    import tomllib
+
+    for name in scene_names():
+        data = tomllib.loads(scene_path(name).read_text())
+        typer.echo(f"{name:18s} {data.get('description', '')}")
+
+
+@app.command("scene")
+def run_named_scene(name: str = typer.Argument(..., help="a named scene (see `warpsph list`)"),
+                    resolution: Optional[float] = RESOLUTION, t_end: Optional[float] = T_END,
+                    out: Optional[Path] = OUT, device: str = DEVICE, set_: Optional[List[str]] = SET,
+                    quiet: bool = QUIET, overwrite: bool = OVERWRITE):
+    """Run a named scene."""
+    try:
+        path = scene_path(name)
+    except KeyError:
+        _fail(f"no scene named {name!r}; named scenes: {', '.join(scene_names())}")
+    _run(_load(path, resolution, t_end, set_), out, device, quiet, overwrite)
+
+
+@app.command("run")
+def run_scene_file(file: Path = typer.Argument(..., help="a scene TOML file"),
+                   resolution: Optional[float] = RESOLUTION, t_end: Optional[float] = T_END,
+                   out: Optional[Path] = OUT, device: str = DEVICE, set_: Optional[List[str]] = SET,
+                   quiet: bool = QUIET, overwrite: bool = OVERWRITE):
+    """Run a scene file."""
+    _run(_load(file, resolution, t_end, set_), out, device, quiet, overwrite)
+
+
+def main():  # pragma: no cover
+    app()

@@ -1,0 +1,282 @@
+"""Scene schema: dataclasses in SI units, loaded from TOML and validated with clear errors.
+
+Every field has a type, and numbers have a range and strings a set of allowed values; unknown
+keys are rejected. `SceneError` messages name the field (dotted path) and what is allowed.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, get_args, get_origin, get_type_hints
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+class SceneError(ValueError):
+    """A scene file or override is invalid; the message names the field."""
+
+
+def spec(default=dataclasses.MISSING, *, lo=None, hi=None, lo_open=False, choices=None, doc="",
+         factory=None):
+    """A schema field: default, numeric range [lo, hi] (lo exclusive if lo_open), allowed values."""
+    meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "doc": doc}
+    if factory is not None:
+        return field(default_factory=factory, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(kw_only=True)
+class TankSpec:
+    length: float = spec(lo=0.0, lo_open=True, doc="tank length [m], walls at x = 0 and x = length")
+    height: float = spec(lo=0.0, lo_open=True, doc="wall height [m] (sizes the domain; the top is open)")
+    walls: list[str] = spec(factory=lambda: ["left", "right", "floor"],
+                            choices=("left", "right", "floor"), doc="which walls exist")
+
+
+@dataclass(kw_only=True)
+class FluidSpec:
+    width: float = spec(lo=0.0, lo_open=True, doc="width of the water block [m] from x_start")
+    depth: float = spec(lo=0.0, lo_open=True, doc="water depth [m] above the floor")
+    x_start: float = spec(0.0, doc="left edge of the water block [m]")
+    density: float = spec(1000.0, lo=0.0, lo_open=True, doc="rest density rho0 [kg/m^3]")
+    sound_speed: float = spec(lo=0.0, lo_open=True, doc="numerical sound speed c0 [m/s], >= 10x the flow speed")
+    gamma: float = spec(7.0, lo=1.0, doc="Tait exponent (eq. 9)")
+    initial_pressure: str = spec("hydrostatic", choices=("hydrostatic", "dam_break"),
+                                 doc="hydrostatic, or the Laplace solution with a free vertical face")
+
+
+@dataclass(kw_only=True)
+class NumericsSpec:
+    resolution: float = spec(40.0, lo=1.0, hi=2000.0, doc="particles per metre (dx = 1/resolution)")
+    smoothing: str = spec("gaussian", choices=("gaussian", "wendland"), doc="smoothing function W")
+    h_over_dx: float = spec(1.33, lo=0.8, hi=3.0, doc="smoothing length h / dx")
+    alpha: float = spec(0.03, lo=0.0, hi=2.0, doc="artificial viscosity alpha (eq. 12)")
+    beta: float = spec(0.0, lo=0.0, hi=4.0, doc="artificial viscosity beta (eq. 12)")
+    eps: float = spec(0.01, lo=0.0, lo_open=True, hi=1.0, doc="epsilon of mu_ab (eq. 13)")
+    integrator: str = spec("predictor_corrector", choices=("predictor_corrector", "verlet"),
+                           doc="time integration scheme")
+    cfl: float = spec(0.25, lo=0.0, lo_open=True, hi=1.0, doc="CFL number of the adaptive time step")
+    dt_max: float = spec(1.0e-3, lo=0.0, lo_open=True, doc="upper bound of the time step [s]")
+    reinit_every: int = spec(20, lo=0, doc="steps between MLS density re-initialisations (0: off)")
+    ghost_pressure: str = spec("hydrostatic", choices=("hydrostatic", "mirror"),
+                               doc="ghost pressure: hydrostatic correction (default) or the paper's copy")
+    verlet_euler_every: int = spec(40, lo=1, doc="Verlet: an Euler step every N steps")
+    gravity: float = spec(9.81, lo=0.0, doc="gravitational acceleration [m/s^2], acting in -y")
+
+
+@dataclass(kw_only=True)
+class RunSpec:
+    t_end: float = spec(lo=0.0, lo_open=True, doc="simulated time [s]")
+    probe_every: int = spec(10, lo=1, doc="steps between probe samples")
+    output_interval: float = spec(0.1, lo=0.0, lo_open=True, doc="simulated seconds between file flushes")
+
+
+@dataclass(kw_only=True)
+class ProbeSpec:
+    name: str = spec(doc="probe name (HDF5 dataset and CSV column)")
+    kind: str = spec("pressure", choices=("pressure", "gauge", "front", "column_height"),
+                     doc="pressure at a point, wave gauge height, surge front x, column height at x=0")
+    x: float = spec(0.0, doc="x [m] (pressure, gauge)")
+    y: float = spec(0.0, doc="y [m] (pressure)")
+    diameter: float = spec(0.0, lo=0.0, doc="pressure: average over a sensor face of this diameter [m]")
+    face_normal: str = spec("y", choices=("x", "y"),
+                            doc="pressure with a diameter: the face spans along this axis")
+
+
+@dataclass(kw_only=True)
+class Scene:
+    name: str = spec(doc="scene name")
+    description: str = spec("", doc="one line shown by `warpsph list`")
+    tank: TankSpec = spec(factory=TankSpec)
+    fluid: FluidSpec = spec(factory=FluidSpec)
+    numerics: NumericsSpec = spec(factory=NumericsSpec)
+    run: RunSpec = spec(factory=RunSpec)
+    probes: list[ProbeSpec] = spec(factory=list)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# Generic dataclass-from-dict with validation
+# ---------------------------------------------------------------------------------------------
+
+def _type_name(tp) -> str:
+    return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(tp, str(tp))
+
+
+def _check_scalar(value, tp, where: str, meta: dict):
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SceneError(f"scene field '{where}': expected a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise SceneError(f"scene field '{where}': must be finite, got {value!r}")
+    elif tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            else:
+                raise SceneError(f"scene field '{where}': expected an integer, got {value!r}")
+    elif tp is str:
+        if not isinstance(value, str):
+            raise SceneError(f"scene field '{where}': expected a string, got {value!r}")
+    elif tp is bool:
+        if not isinstance(value, bool):
+            raise SceneError(f"scene field '{where}': expected true or false, got {value!r}")
+    lo, hi, choices = meta.get("lo"), meta.get("hi"), meta.get("choices")
+    if lo is not None and (value < lo or (meta.get("lo_open") and value == lo)):
+        op = ">" if meta.get("lo_open") else ">="
+        rng = f"{op} {lo}" + (f" and <= {hi}" if hi is not None else "")
+        raise SceneError(f"scene field '{where}': {value!r} is out of range; allowed: {rng}")
+    if hi is not None and value > hi:
+        raise SceneError(f"scene field '{where}': {value!r} is out of range; allowed: <= {hi}")
+    if choices is not None and value not in choices:
+        raise SceneError(f"scene field '{where}': {value!r} is not allowed; choose one of: "
+                         + ", ".join(choices))
+    return value
+
+
+def _build(cls, data, where: str):
+    if not isinstance(data, dict):
+        raise SceneError(f"scene field '{where or 'scene'}': expected a table, got {data!r}")
+    hints = get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise SceneError(f"scene field '{_join(where, unknown[0])}': unknown key; allowed keys in "
+                         f"'{where or 'scene'}': " + ", ".join(sorted(names)))
+    kwargs = {}
+    for f in dataclasses.fields(cls):
+        path = _join(where, f.name)
+        if f.name not in data:
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise SceneError(f"scene field '{path}': missing (required): {f.metadata.get('doc', '')}")
+            continue
+        kwargs[f.name] = _convert(hints[f.name], data[f.name], path, f.metadata)
+    return cls(**kwargs)
+
+
+def _convert(tp, value, path, meta):
+    if dataclasses.is_dataclass(tp):
+        return _build(tp, value, path)
+    if get_origin(tp) is list:
+        (item_tp,) = get_args(tp)
+        if not isinstance(value, list):
+            raise SceneError(f"scene field '{path}': expected a list, got {value!r}")
+        if dataclasses.is_dataclass(item_tp):
+            return [_build(item_tp, v, f"{path}[{i}]") for i, v in enumerate(value)]
+        return [_check_scalar(v, item_tp, f"{path}[{i}]", meta) for i, v in enumerate(value)]
+    return _check_scalar(value, tp, path, meta)
+
+
+def _join(where, name):
+    return f"{where}.{name}" if where else name
+
+
+# ---------------------------------------------------------------------------------------------
+# Overrides (--set key=value)
+# ---------------------------------------------------------------------------------------------
+
+def parse_value(text: str):
+    """A --set value is read as a TOML value (number, bool, string, list); bare words are strings."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_override(data: dict, assignment: str) -> None:
+    """Apply `a.b.c=value` to the raw scene dict. List items are addressed by index or by name
+    (`probes.p_c025.x=1.0`)."""
+    if "=" not in assignment:
+        raise SceneError(f"--set {assignment!r}: expected KEY=VALUE, e.g. fluid.depth=0.6")
+    key, text = assignment.split("=", 1)
+    parts = key.strip().split(".")
+    node = data
+    for i, part in enumerate(parts[:-1]):
+        where = ".".join(parts[: i + 1])
+        if isinstance(node, list):
+            node = _list_item(node, part, where)
+        else:
+            node = node.setdefault(part, {})
+        if not isinstance(node, (dict, list)):
+            raise SceneError(f"--set {key}: '{where}' is not a table")
+    last = parts[-1]
+    if isinstance(node, list):
+        raise SceneError(f"--set {key}: address a field of a list item, e.g. probes.0.x")
+    node[last] = parse_value(text.strip())
+
+
+def _list_item(items: list, part: str, where: str):
+    if part.isdigit() and int(part) < len(items):
+        return items[int(part)]
+    for item in items:
+        if isinstance(item, dict) and item.get("name") == part:
+            return item
+    names = [str(it.get("name")) for it in items if isinstance(it, dict)]
+    raise SceneError(f"--set: no item '{part}' in '{where.rsplit('.', 1)[0]}'; use an index "
+                     f"0..{len(items) - 1} or a name: " + ", ".join(names))
+
+
+# ---------------------------------------------------------------------------------------------
+# Loading
+# ---------------------------------------------------------------------------------------------
+
+def scene_from_dict(data: dict, overrides: list[str] | tuple = ()) -> Scene:
+    data = copy.deepcopy(data)
+    for assignment in overrides:
+        apply_override(data, assignment)
+    scene = _build(Scene, data, "")
+    validate_scene(scene)
+    return scene
+
+
+def load_scene_file(path: str | Path, overrides: list[str] | tuple = ()) -> Scene:
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"scene file '{path}' does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"scene file '{path}': not valid TOML: {exc}") from None
+    return scene_from_dict(data, overrides)
+
+
+def validate_scene(scene: Scene) -> None:
+    """Cross-field checks that a single field's range cannot express."""
+    t, f = scene.tank, scene.fluid
+    if len(set(t.walls)) != len(t.walls):
+        raise SceneError(f"scene field 'tank.walls': duplicate entries in {t.walls}")
+    if f.x_start < 0 or f.x_start + f.width > t.length + 1e-9:
+        raise SceneError(f"scene field 'fluid.width': the water block [{f.x_start}, "
+                         f"{f.x_start + f.width}] m must lie inside the tank [0, {t.length}] m")
+    if f.depth > t.height:
+        raise SceneError(f"scene field 'fluid.depth': {f.depth} m exceeds tank.height {t.height} m")
+    dx = 1.0 / scene.numerics.resolution
+    if f.depth < 4 * dx or f.width < 4 * dx:
+        raise SceneError(f"scene field 'numerics.resolution': {scene.numerics.resolution} /m gives "
+                         f"fewer than 4 particles across the water block; raise it")
+    names = [p.name for p in scene.probes]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise SceneError(f"scene field 'probes': duplicate probe names {sorted(dup)}")
+    for i, p in enumerate(scene.probes):
+        if not p.name or not p.name.replace("_", "").isalnum():
+            raise SceneError(f"scene field 'probes[{i}].name': {p.name!r} must be letters, digits "
+                             f"and underscores (it names an HDF5 dataset and a CSV column)")
+        if p.kind in ("pressure", "gauge") and not (0.0 <= p.x <= t.length):
+            raise SceneError(f"scene field 'probes[{i}].x': {p.x} m is outside the tank [0, {t.length}]")
+        if p.kind == "pressure" and not (0.0 <= p.y <= t.height):
+            raise SceneError(f"scene field 'probes[{i}].y': {p.y} m is outside the tank [0, {t.height}]")

@@ -1,0 +1,68 @@
+"""Time integrators: stage order only; the physics is in Solver.eval_rates.
+
+predictor_corrector (Monaghan 1989; Colagrossi & Landrini 2003), two evaluations a step:
+    y* = y^n + dt/2 F(y^n);  y^{n+1} = y^n + dt F(y*)   (positions advance with v*)
+verlet (Monaghan 1994), one evaluation a step, with an Euler step every N steps and right after a
+density re-initialisation (which breaks the rho^{n-1} history).
+"""
+from __future__ import annotations
+
+import warp as wp
+
+from .kernels import integrate
+
+
+class PredictorCorrector:
+    name = "predictor_corrector"
+    evaluations_per_step = 2
+    needs_history = False
+
+    def __init__(self, solver):
+        self.solver = solver
+        dev, n = solver.model.device, solver.n_fluid
+        self.x_half = wp.zeros(n, dtype=wp.vec2, device=dev)
+        self.v_half = wp.zeros(n, dtype=wp.vec2, device=dev)
+        self.rho_half = wp.zeros(n, dtype=float, device=dev)
+
+    def step(self, state) -> float:
+        s = self.solver
+        dev = s.model.device
+        s.eval_rates(state.x, state.v, state.rho)
+        dt = s.time_step(state.rho)
+        wp.launch(integrate.euler_update, dim=s.n_fluid,
+                  inputs=[state.x, state.v, state.rho, state.v, s.accel, s.drho_dt, 0.5 * dt,
+                          self.x_half, self.v_half, self.rho_half], device=dev)
+        s.eval_rates(self.x_half, self.v_half, self.rho_half)
+        wp.launch(integrate.euler_update, dim=s.n_fluid,
+                  inputs=[state.x, state.v, state.rho, self.v_half, s.accel, s.drho_dt, dt,
+                          state.x, state.v, state.rho], device=dev)
+        return dt
+
+    def after_reinit(self, state) -> None:
+        pass
+
+
+class Verlet:
+    name = "verlet"
+    evaluations_per_step = 1
+    needs_history = True
+
+    def __init__(self, solver):
+        self.solver = solver
+        self.euler_every = solver.model.scene.numerics.verlet_euler_every
+
+    def step(self, state) -> float:
+        s = self.solver
+        s.eval_rates(state.x, state.v, state.rho)
+        dt = s.time_step(state.rho)
+        euler = state.step == 0 or state.step % self.euler_every == 0 or state.history.pop("euler", False)
+        wp.launch(integrate.verlet_update, dim=s.n_fluid,
+                  inputs=[state.x, state.v, state.v_prev, state.rho, state.rho_prev, s.accel,
+                          s.drho_dt, dt, state.dt_prev, int(euler)], device=s.model.device)
+        return dt
+
+    def after_reinit(self, state) -> None:
+        state.history["euler"] = True
+
+
+INTEGRATORS = {cls.name: cls for cls in (PredictorCorrector, Verlet)}

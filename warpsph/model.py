@@ -1,0 +1,94 @@
+"""The static description of a simulation: geometry, walls, constants, masses, grid sizing."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .config import Scene
+from .initial import initial_fluid, tait_b
+from .kernels.eos import TaitEOS
+from .kernels.smoothing import SMOOTHING_FUNCTIONS, Smoothing
+
+# Inward unit normals and a point of each tank wall.
+_WALLS = {
+    "left": lambda L: ((0.0, 0.0), (1.0, 0.0)),
+    "right": lambda L: ((L, 0.0), (-1.0, 0.0)),
+    "floor": lambda L: ((0.0, 0.0), (0.0, 1.0)),
+}
+_CORNERS = (("left", "floor"), ("right", "floor"))
+_UNBOUNDED = 1.0e30
+
+
+@dataclass
+class Model:
+    scene: Scene
+    device: str
+    dx: float
+    h: float
+    radius: float  # support radius (3h Gaussian, 2h Wendland)
+    smoothing: Smoothing
+    eos: TaitEOS
+    gravity: wp.vec2
+    n_fluid: int
+    initial_x: np.ndarray
+    initial_rho: np.ndarray
+    mass: np.ndarray
+    wall_names: list
+    plane_point: np.ndarray
+    plane_normal: np.ndarray
+    corners: np.ndarray  # (n, 2) indices into the planes
+    grid_dims: tuple
+    box_lo: np.ndarray  # particles outside [box_lo, box_hi] have crossed a wall
+    box_hi: np.ndarray
+
+    @property
+    def viscosity(self) -> bool:
+        n = self.scene.numerics
+        return n.alpha > 0.0 or n.beta > 0.0
+
+    @property
+    def wall_segments(self):
+        """Wall segments for drawing (USD, plots)."""
+        L, H = self.scene.tank.length, self.scene.tank.height
+        seg = {"left": ((0.0, 0.0), (0.0, H)), "right": ((L, 0.0), (L, H)), "floor": ((0.0, 0.0), (L, 0.0))}
+        return [seg[w] for w in self.wall_names]
+
+
+def build_model(scene: Scene, device: str = "cpu") -> Model:
+    num = scene.numerics
+    fl = scene.fluid
+    dx = 1.0 / num.resolution
+    h = num.h_over_dx * dx
+    smoothing = SMOOTHING_FUNCTIONS[num.smoothing]
+    radius = smoothing.support * h
+
+    eos = TaitEOS()
+    eos.rho0 = fl.density
+    eos.gamma = fl.gamma
+    eos.c0 = fl.sound_speed
+    eos.b = tait_b(fl.density, fl.sound_speed, fl.gamma)
+
+    x, _p, rho, m = initial_fluid(scene, dx)
+
+    L = scene.tank.length
+    walls = [w for w in ("left", "right", "floor") if w in scene.tank.walls]
+    points = np.array([_WALLS[w](L)[0] for w in walls], dtype=np.float32).reshape(-1, 2)
+    normals = np.array([_WALLS[w](L)[1] for w in walls], dtype=np.float32).reshape(-1, 2)
+    corners = np.array([(walls.index(a), walls.index(b)) for a, b in _CORNERS
+                        if a in walls and b in walls], dtype=np.int32).reshape(-1, 2)
+
+    lo = np.array([0.0 if "left" in walls else -_UNBOUNDED, 0.0 if "floor" in walls else -_UNBOUNDED])
+    hi = np.array([L if "right" in walls else _UNBOUNDED, _UNBOUNDED])
+
+    # One hash cell per support radius over the tank plus the ghost layer, so that cells map
+    # one-to-one onto hash buckets (hash collisions cost a fifth of the speed otherwise).
+    nx = int(math.ceil((L + 2 * radius) / radius)) + 1
+    ny = int(math.ceil((scene.tank.height + 2 * radius) / radius)) + 1
+
+    return Model(scene=scene, device=device, dx=dx, h=h, radius=radius, smoothing=smoothing,
+                 eos=eos, gravity=wp.vec2(0.0, -num.gravity), n_fluid=len(x), initial_x=x,
+                 initial_rho=rho, mass=m, wall_names=walls, plane_point=points,
+                 plane_normal=normals, corners=corners, grid_dims=(nx, ny, 1), box_lo=lo, box_hi=hi)

@@ -1,0 +1,158 @@
+"""Runs a simulation to t_end: probe cadence, file flushes, progress, clean stops."""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+from .config import Scene
+from .io.csv import ProbeCsv
+from .io.hdf5 import RunFile
+from .simulation import BlowUpError, Simulation
+
+
+class RunStopped(RuntimeError):
+    """The run stopped before t_end (interrupt or blow-up); the files written so far are valid."""
+
+    def __init__(self, message: str, result: "RunResult"):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass
+class RunResult:
+    out_dir: Path
+    status: str
+    steps: int
+    sim_time: float
+    wall_time_s: float
+    compile_time_s: float
+    particle_count: int
+    particles_outside: int
+    evaluations: int
+
+    @property
+    def particle_steps_per_s(self) -> float:
+        return self.particle_count * self.steps / max(self.wall_time_s, 1e-12)
+
+    def summary(self) -> dict:
+        d = {k: (str(v) if isinstance(v, Path) else v) for k, v in self.__dict__.items()}
+        d["particle_steps_per_s"] = self.particle_steps_per_s
+        return d
+
+
+class _Quiet:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def update(self, **kw):
+        pass
+
+
+class _Progress:
+    """Rich progress bar: simulated time, dt and particle-steps per second."""
+
+    def __init__(self, t_end: float, label: str):
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+        self.progress = Progress(
+            TextColumn("[bold]{task.description}"), BarColumn(),
+            TextColumn("t = {task.completed:.4f} / {task.total:.4f} s"),
+            TextColumn("dt = {task.fields[dt]:.2e} s"),
+            TextColumn("{task.fields[rate]:.3g} particle-steps/s"),
+            TimeElapsedColumn(), TimeRemainingColumn(), transient=False)
+        self.task = self.progress.add_task(label, total=t_end, dt=0.0, rate=0.0)
+
+    def __enter__(self):
+        self.progress.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self.progress.__exit__(*exc)
+
+    def update(self, **kw):
+        self.progress.update(self.task, completed=kw["t"], dt=kw["dt"], rate=kw["rate"])
+
+
+def prepare_out_dir(out_dir: Path, overwrite: bool) -> Path:
+    out_dir = Path(out_dir)
+    if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
+        raise FileExistsError(f"output directory '{out_dir}' exists and is not empty; "
+                              f"pass --overwrite or choose another --out")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return out_dir
+
+
+def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool = True,
+        overwrite: bool = False) -> RunResult:
+    out_dir = prepare_out_dir(Path(out_dir), overwrite)
+    t_setup = time.perf_counter()
+    sim = Simulation(scene, device)
+    wp.force_load(device=device)  # compile every kernel now, so wall time measures stepping only
+    compile_time = time.perf_counter() - t_setup
+
+    names = sim.probes.names
+    h5 = RunFile(out_dir / "run.h5", scene.to_json(), sim.model.n_fluid, names, sim.probes.units)
+    csv = ProbeCsv(out_dir / "probes.csv", names)
+    (out_dir / "scene.json").write_text(json.dumps(scene.to_dict(), indent=2))
+    times, values = [], []
+    run_cfg = scene.run
+    st = sim.state
+
+    def take_sample():
+        times.append(st.time)
+        values.append(sim.sample_probes())
+
+    def flush():
+        h5.append_probes(times, values)
+        csv.append(times, values)
+        times.clear()
+        values.clear()
+        h5.set_attrs(steps=st.step, wall_time_s=time.perf_counter() - t0, compile_time_s=compile_time,
+                     sim_time_s=st.time)
+        h5.flush()
+
+    status, message = "completed", ""
+    outside = 0
+    t0 = time.perf_counter()
+    next_flush = run_cfg.output_interval
+    reporter = _Progress(run_cfg.t_end, scene.name) if progress else _Quiet()
+    try:
+        with reporter:
+            take_sample()
+            while st.time < run_cfg.t_end:
+                dt = sim.advance()
+                if st.step % run_cfg.probe_every == 0:
+                    take_sample()
+                if st.time >= next_flush:
+                    outside = max(outside, sim.check_health()["outside"])
+                    flush()
+                    next_flush += run_cfg.output_interval
+                    wall = time.perf_counter() - t0
+                    reporter.update(t=min(st.time, run_cfg.t_end), dt=dt,
+                                    rate=sim.model.n_fluid * st.step / max(wall, 1e-9))
+            outside = max(outside, sim.check_health()["outside"])
+    except KeyboardInterrupt:
+        status, message = "interrupted", "interrupted by the user"
+    except BlowUpError as exc:
+        status, message = "failed", f"the simulation blew up: {exc}"
+    finally:
+        flush()
+        wall = time.perf_counter() - t0
+        h5.set_attrs(status=status, steps=st.step, wall_time_s=wall, particles_outside=outside)
+        h5.close()
+
+    result = RunResult(out_dir=out_dir, status=status, steps=st.step, sim_time=st.time,
+                       wall_time_s=wall, compile_time_s=compile_time, particle_count=sim.model.n_fluid,
+                       particles_outside=outside, evaluations=sim.evaluations)
+    if status != "completed":
+        raise RunStopped(f"{message} at t = {st.time:.6g} s (step {st.step}); the files written so far "
+                         f"are valid: {out_dir / 'run.h5'}, {out_dir / 'probes.csv'}", result)
+    return result

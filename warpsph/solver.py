@@ -1,0 +1,142 @@
+"""The SPH right-hand side assembled from a scene: neighbour set, ghosts, rates, re-initialisation.
+
+One evaluation: fluid state -> neighbour set (fluid copy + ghosts) -> HashGrid -> one fused pass
+for the density rate and acceleration. Each physics term has a thin launcher here beside the
+kernel it runs; terms a scene does not use are not compiled in (viscosity) or never launched
+(walls, re-initialisation).
+"""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .kernels import gather, ghosts, mls, rates, reduce
+from .kernels.neighbours import OWNER_FLUID, NeighbourSet
+from .model import Model
+
+GHOST_GROWTH = 1.5
+
+
+class Solver:
+    def __init__(self, model: Model):
+        self.model = model
+        dev = model.device
+        n = model.n_fluid
+        self.n_fluid = n
+        sm = model.smoothing
+        self.has_walls = len(model.plane_point) > 0
+        self.rates_kernel = rates.continuity_momentum_kernel(sm, model.viscosity, body_coupling=False)
+        self.wall_ghost_kernel = ghosts.wall_ghost_kernel(model.scene.numerics.ghost_pressure == "hydrostatic")
+        self.mls_kernel = mls.mls_density_kernel(sm)
+
+        self.grid = wp.HashGrid(*model.grid_dims, device=dev)
+        self.plane_point = wp.array(model.plane_point, dtype=wp.vec2, device=dev)
+        self.plane_normal = wp.array(model.plane_normal, dtype=wp.vec2, device=dev)
+        self.corner_first = wp.array(model.corners[:, 0].copy(), dtype=int, device=dev)
+        self.corner_second = wp.array(model.corners[:, 1].copy(), dtype=int, device=dev)
+        self.ghost_counter = wp.zeros(1, dtype=int, device=dev)
+        self.n_ghost = 0
+
+        self.drho_dt = wp.zeros(n, dtype=float, device=dev)
+        self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)
+        self.mu_max = wp.zeros(n, dtype=float, device=dev)
+        self.body_force = wp.zeros(1, dtype=wp.vec2, device=dev)
+        self.dt_min = wp.zeros(1, dtype=float, device=dev)
+        self.rho_scratch = wp.zeros(n, dtype=float, device=dev)
+        self.used_shepard = wp.zeros(n, dtype=int, device=dev)
+        self.health_counts = wp.zeros(3, dtype=int, device=dev)
+
+        self._allocate_neighbours(self._ghost_estimate())
+
+    # -- neighbour set --------------------------------------------------------------------------
+    def _ghost_estimate(self) -> int:
+        m = self.model
+        layers = int(np.ceil(m.radius / m.dx)) + 1
+        perimeter = 2 * (m.scene.tank.length + m.scene.tank.height)
+        return int(GHOST_GROWTH * (perimeter / m.dx * layers + 4 * layers * layers)) + 64
+
+    def _allocate_neighbours(self, ghost_capacity: int):
+        m, dev, n = self.model, self.model.device, self.n_fluid
+        total = n + ghost_capacity
+        self.ghost_capacity = ghost_capacity
+        nb = NeighbourSet()
+        nb.grid = self.grid.id
+        nb.x = wp.zeros(total, dtype=wp.vec3, device=dev)
+        nb.v = wp.zeros(total, dtype=wp.vec2, device=dev)
+        nb.rho = wp.zeros(total, dtype=float, device=dev)
+        nb.p = wp.zeros(total, dtype=float, device=dev)
+        masses = np.zeros(total, dtype=np.float32)
+        masses[:n] = m.mass
+        nb.m = wp.array(masses, dtype=float, device=dev)
+        owner = np.full(total, int(OWNER_FLUID), dtype=np.int32)
+        nb.owner = wp.array(owner, dtype=int, device=dev)
+        self.nb = nb
+
+    def build_neighbours(self, x: wp.array, v: wp.array, rho: wp.array) -> None:
+        """Copy the fluid into the neighbour set, add the ghosts, rebuild the HashGrid."""
+        m = self.model
+        wp.launch(gather.gather_fluid, dim=self.n_fluid, inputs=[x, v, rho, m.eos, self.nb], device=m.device)
+        self.n_ghost = self._mirror_walls() if self.has_walls else 0
+        total = self.n_fluid + self.n_ghost
+        self.grid.build(points=self.nb.x[:total], radius=m.radius)
+
+    def _mirror_walls(self) -> int:
+        m = self.model
+        while True:
+            self.ghost_counter.zero_()
+            wp.launch(self.wall_ghost_kernel, dim=self.n_fluid,
+                      inputs=[self.nb, self.n_fluid, self.plane_point, self.plane_normal,
+                              self.corner_first, self.corner_second, m.radius, m.eos, m.gravity,
+                              self.ghost_counter, self.ghost_capacity], device=m.device)
+            count = int(self.ghost_counter.numpy()[0])
+            if count <= self.ghost_capacity:
+                return count
+            self._grow_neighbours(int(count * GHOST_GROWTH))
+
+    def _grow_neighbours(self, ghost_capacity: int):
+        old = self.nb
+        self._allocate_neighbours(ghost_capacity)
+        # the fluid part was gathered already; keep it
+        n = self.n_fluid
+        for name in ("x", "v", "rho", "p"):
+            wp.copy(getattr(self.nb, name), getattr(old, name), count=n)
+
+    # -- rates ----------------------------------------------------------------------------------
+    def eval_rates(self, x: wp.array, v: wp.array, rho: wp.array) -> None:
+        """drho/dt (eq. 8) and du/dt (eq. 11-13) of the given fluid state into self.drho_dt, self.accel."""
+        m = self.model
+        num = m.scene.numerics
+        self.build_neighbours(x, v, rho)
+        wp.launch(self.rates_kernel, dim=self.n_fluid,
+                  inputs=[self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, m.gravity,
+                          self.drho_dt, self.accel, self.mu_max, self.body_force], device=m.device)
+
+    def time_step(self, rho: wp.array) -> float:
+        """Adaptive dt from the rates of the last evaluation (CFL x min of force and acoustic limits)."""
+        m = self.model
+        self.dt_min.fill_(1.0e30)
+        wp.launch(reduce.time_step_limit, dim=self.n_fluid,
+                  inputs=[self.accel, self.mu_max, rho, m.eos, m.h, self.dt_min], device=m.device)
+        dt = m.scene.numerics.cfl * float(self.dt_min.numpy()[0])
+        return min(dt, m.scene.numerics.dt_max)
+
+    # -- density re-initialisation (eq. 14) ---------------------------------------------------------
+    def reinit_density(self, x: wp.array, v: wp.array, rho: wp.array) -> int:
+        """MLS density re-initialisation in place; returns how many particles fell back to Shepard."""
+        m = self.model
+        self.build_neighbours(x, v, rho)
+        wp.launch(self.mls_kernel, dim=self.n_fluid,
+                  inputs=[self.nb, m.h, m.radius, self.rho_scratch, self.used_shepard], device=m.device)
+        wp.copy(rho, self.rho_scratch)
+        return int(self.used_shepard.numpy().sum())
+
+    # -- health ---------------------------------------------------------------------------------
+    def health(self, x: wp.array, v: wp.array, rho: wp.array) -> dict:
+        m = self.model
+        rho0 = m.scene.fluid.density
+        self.health_counts.zero_()
+        wp.launch(reduce.health_check, dim=self.n_fluid,
+                  inputs=[x, v, rho, wp.vec2(*m.box_lo), wp.vec2(*m.box_hi), 0.5 * rho0, 2.0 * rho0,
+                          self.health_counts], device=m.device)
+        c = self.health_counts.numpy()
+        return {"nonfinite": int(c[0]), "outside": int(c[1]), "density_out_of_range": int(c[2])}

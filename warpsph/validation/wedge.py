@@ -1,0 +1,332 @@
+"""Validation metrics for SPH wedge water entry against classical theory.
+
+Compares simulated force / pressure / acceleration time series with the closed forms of
+:mod:`warpsph.theory.wedge` (Wagner 1932; von Kármán 1929; Faltinsen 2005 ch. 8; Zhao & Faltinsen
+1993). All metric dicts contain only plain ``float`` / ``bool`` / ``str`` / nested dicts, so they
+can be written with :func:`json.dumps` directly.
+
+Sign conventions: ``force`` is the upward (slamming) vertical force per unit span on the wedge
+[N/m]; ``acceleration`` is positive downward unless ``acceleration_positive_down=False``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from warpsph.theory.wedge import (
+    free_drop_momentum_theory,
+    von_karman_constant_speed,
+    wagner_constant_speed,
+    wagner_sensor_pressure,
+    wagner_time_to_wet,
+    wagner_wetting_factor,
+)
+
+# Relative slack for the "between von Kármán and Wagner" test, so a result equal to a bound
+# (e.g. a synthetic series built from the bound itself) is not rejected by round-off.
+_BOUND_RTOL = 1e-9
+
+
+def _as_series(time, values, name: str) -> tuple[np.ndarray, np.ndarray]:
+    t = np.asarray(time, dtype=float).ravel()
+    v = np.asarray(values, dtype=float).ravel()
+    if t.shape != v.shape:
+        raise ValueError(f"{name} must have the same length as time ({v.size} vs {t.size})")
+    if t.size == 0:
+        raise ValueError("time must not be empty")
+    return t, v
+
+
+def _check_window(window: Sequence[float]) -> tuple[float, float]:
+    lo, hi = (float(w) for w in window)
+    if not (0.0 <= lo < hi):
+        raise ValueError(f"c_window must satisfy 0 <= low < high, got {tuple(window)!r}")
+    return lo, hi
+
+
+def _force_window_mask(tau: np.ndarray, beta_deg: float, V: float, half_beam: float, window) -> np.ndarray:
+    """Samples where Wagner's c = pi V tau/(2 tan beta) lies in [lo, hi] * half_beam.
+
+    The window skips the start (few particles wetted: the SPH force is noise-dominated) and the
+    approach to chine wetting (flow separation, which the theory does not model).
+    """
+    lo, hi = _check_window(window)
+    c = wagner_wetting_factor(beta_deg) * V * tau
+    return (tau > 0.0) & (c >= lo * half_beam) & (c <= hi * half_beam)
+
+
+def constant_speed_metrics(
+    time,
+    force,
+    sensor_series: Mapping[str, tuple[float, object]],
+    beta_deg: float,
+    V: float,
+    rho: float,
+    t_impact: float,
+    *,
+    beam: float,
+    c_window: Sequence[float] = (0.2, 0.9),
+) -> dict:
+    """Metrics of a constant-speed wedge entry against Wagner and von Kármán.
+
+    Args:
+        time: sample times [s] (simulation clock).
+        force: upward vertical force per unit span on the wedge [N/m], one per time.
+        sensor_series: ``{name: (s_along_face [m from apex], pressure array [Pa])}``.
+        beta_deg, V, rho: deadrise [deg], entry speed [m/s], water density [kg/m^3].
+        t_impact: simulation time of first apex contact [s].
+        beam: full beam B [m]; the force window and the chine time use B/2.
+        c_window: (low, high) fractions of B/2 between which Wagner's c must lie for a sample to
+            enter the force average (default 0.2-0.9).
+
+    Returns (JSON-serialisable):
+        * ``Cp_max_observed`` (max over sensors of p / (rho V^2/2) after impact and before
+          Wagner chine wetting), ``Cp_max_sensor``, ``Cp_max_Wagner``, ``Cp_ratio_to_Wagner``;
+        * ``sensors``: per sensor the peak Cp, its time after impact and Wagner's spray-root
+          arrival time 2 tan(beta) s cos(beta) / (pi V) [Wagner 1932; Faltinsen 2005 ch. 8];
+        * ``force_coefficient_measured``: mean of F / (rho V^3 (t - t_impact)) in the window,
+          with its std and the number of samples; Wagner pi^3/(4 tan^2 beta) and von Kármán
+          pi/tan^2 beta values and ratios; ``between_von_karman_and_Wagner``.
+    """
+    t, f = _as_series(time, force, "force")
+    V = float(V)
+    rho = float(rho)
+    half_beam = 0.5 * float(beam)
+    wag = wagner_constant_speed(beta_deg, V, 0.0, rho)
+    vk = von_karman_constant_speed(beta_deg, V, 0.0, rho)
+    tau = t - float(t_impact)
+    t_chine = wagner_time_to_wet(beta_deg, V, half_beam)
+    q = 0.5 * rho * V * V  # dynamic pressure used in Cp
+
+    sensors: dict[str, dict] = {}
+    best_name, best_cp = None, -math.inf
+    slam_phase = (tau >= 0.0) & (tau <= t_chine)
+    for name, (s_face, pressure) in sensor_series.items():
+        _, p = _as_series(t, pressure, f"pressure of sensor {name!r}")
+        if not np.any(slam_phase):
+            raise ValueError("no samples between t_impact and Wagner chine-wetting time")
+        idx = np.flatnonzero(slam_phase)[int(np.argmax(p[slam_phase]))]
+        cp = float(p[idx] / q)
+        x_s = float(s_face) * math.cos(math.radians(wag.beta_deg))
+        sensors[str(name)] = {
+            "s_along_face": float(s_face),
+            "Cp_peak": cp,
+            "t_peak_after_impact": float(tau[idx]),
+            "t_arrival_Wagner": float(x_s / wag.c_dot),
+            "Cp_ratio_to_Wagner": cp / wag.cp_max,
+        }
+        if cp > best_cp:
+            best_name, best_cp = str(name), cp
+
+    mask = _force_window_mask(tau, beta_deg, V, half_beam, c_window)
+    if not np.any(mask):
+        raise ValueError(f"no force samples in the c window {tuple(c_window)!r} of the half-beam")
+    coeff = f[mask] / (rho * V**3 * tau[mask])
+    measured = float(np.mean(coeff))
+    lower, upper = vk.force_coefficient, wag.force_coefficient
+    between = bool(lower * (1 - _BOUND_RTOL) <= measured <= upper * (1 + _BOUND_RTOL))
+
+    result = {
+        "beta_deg": float(wag.beta_deg),
+        "V": V,
+        "rho": rho,
+        "beam": float(beam),
+        "t_impact": float(t_impact),
+        "t_chine_Wagner": float(t_chine),
+        "Cp_max_Wagner": float(wag.cp_max),
+        "sensors": sensors,
+        "force_coefficient_measured": measured,
+        "force_coefficient_std": float(np.std(coeff)),
+        "force_window_samples": int(mask.sum()),
+        "c_window": [float(w) for w in c_window],
+        "force_coefficient_Wagner": float(upper),
+        "force_coefficient_von_Karman": float(lower),
+        "force_ratio_to_Wagner": measured / upper,
+        "force_ratio_to_von_Karman": measured / lower,
+        "between_von_karman_and_Wagner": between,
+    }
+    if best_name is not None:
+        result.update(
+            Cp_max_observed=float(best_cp),
+            Cp_max_sensor=best_name,
+            Cp_ratio_to_Wagner=float(best_cp / wag.cp_max),
+        )
+    return result
+
+
+def _peak_deceleration(tau: np.ndarray, a_down: np.ndarray, t_end: float) -> tuple[float, float]:
+    """(peak deceleration magnitude, its time after impact) over 0 <= tau <= t_end."""
+    window = (tau >= 0.0) & (tau <= t_end)
+    if not np.any(window):
+        raise ValueError("no acceleration samples between t_impact and the chine-wetting time")
+    idx = np.flatnonzero(window)[int(np.argmin(a_down[window]))]
+    return float(-a_down[idx]), float(tau[idx])
+
+
+def free_drop_metrics(
+    time,
+    acceleration,
+    beta_deg: float,
+    mass_per_length: float,
+    V0: float,
+    beam: float,
+    rho: float,
+    g: float,
+    t_impact: float,
+    *,
+    acceleration_positive_down: bool = True,
+    include_gravity: bool = True,
+    window_end_factor: float = 1.0,
+    theory_dt: float | None = None,
+) -> dict:
+    """Peak deceleration of a free-falling wedge against momentum theory (Wagner wetting).
+
+    Theory: :func:`warpsph.theory.wedge.free_drop_momentum_theory` (von Kármán 1929 momentum
+    balance with Wagner 1932 wetted width; Faltinsen 2005 ch. 8). The simulated peak is searched
+    between impact and ``window_end_factor`` times the theoretical chine-wetting time, since
+    after the chine wets the flow separates and a different physics governs the load.
+
+    Args:
+        time, acceleration: simulated series; acceleration positive downward unless
+            ``acceleration_positive_down=False`` (e.g. a y-up solver output), then negated here.
+        theory_dt: RK4 step for the theory; default resolves the slamming phase in ~20 000 steps.
+
+    Returns (JSON-serialisable): simulated and theoretical peak deceleration [m/s^2] and its time
+    after impact [s], their ratios and relative errors, and the theoretical chine time.
+    """
+    t, a = _as_series(time, acceleration, "acceleration")
+    a_down = a if acceleration_positive_down else -a
+    M = float(mass_per_length)
+    if theory_dt is None:
+        # ~20k steps up to chine wetting: accurate to << 1e-3 and cheap in pure Python.
+        zeta_chine = 0.5 * float(beam) / wagner_wetting_factor(beta_deg)
+        theory_dt = zeta_chine / (float(V0) * 20_000)
+    theory = free_drop_momentum_theory(
+        beta_deg, M, V0, beam, rho=rho, g=g, include_gravity=include_gravity, dt=theory_dt
+    )
+    tau = t - float(t_impact)
+    sim_peak, sim_t = _peak_deceleration(tau, a_down, theory.t_chine * float(window_end_factor))
+    th_peak, th_t = theory.peak_deceleration, theory.t_peak
+
+    def rel(sim: float, ref: float) -> float:
+        return (sim - ref) / ref if ref != 0.0 else math.inf
+
+    return {
+        "beta_deg": float(beta_deg),
+        "mass_per_length": M,
+        "V0": float(V0),
+        "beam": float(beam),
+        "rho": float(rho),
+        "g": float(g),
+        "include_gravity": bool(include_gravity),
+        "t_impact": float(t_impact),
+        "t_chine_theory": theory.t_chine,
+        "peak_deceleration_sim": sim_peak,
+        "peak_deceleration_theory": th_peak,
+        "peak_deceleration_ratio": sim_peak / th_peak if th_peak > 0 else math.inf,
+        "peak_deceleration_rel_error": rel(sim_peak, th_peak),
+        "t_peak_sim": sim_t,
+        "t_peak_theory": th_t,
+        "t_peak_ratio": sim_t / th_t if th_t > 0 else math.inf,
+        "t_peak_rel_error": rel(sim_t, th_t),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# Plots (matplotlib optional)
+# --------------------------------------------------------------------------------------------
+def _new_figure(nrows: int):
+    """A figure on the Agg canvas, without touching pyplot's global backend state."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "Plotting needs matplotlib; install it with `pip install matplotlib` "
+            "(or the project's [plot] extra)."
+        ) from exc
+    fig = Figure(figsize=(7.0, 3.2 * nrows), constrained_layout=True)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(nrows, 1, squeeze=False)[:, 0]
+
+
+def plot_constant_speed(
+    path,
+    time,
+    force,
+    sensor_series: Mapping[str, tuple[float, object]],
+    beta_deg: float,
+    V: float,
+    rho: float,
+    t_impact: float,
+    *,
+    beam: float,
+) -> Path:
+    """PNG: F/(rho V^3 t) vs c/(B/2) with Wagner / von Kármán levels, and sensor Cp histories
+    with Wagner's capped sensor pressure (see :func:`warpsph.theory.wedge.wagner_sensor_pressure`)."""
+    t, f = _as_series(time, force, "force")
+    tau = t - float(t_impact)
+    half_beam = 0.5 * float(beam)
+    wag = wagner_constant_speed(beta_deg, V, 0.0, rho)
+    vk = von_karman_constant_speed(beta_deg, V, 0.0, rho)
+    pos = tau > 0.0
+    c_frac = wag.c_dot * tau / half_beam
+
+    fig, (ax_f, ax_p) = _new_figure(2)
+    ax_f.plot(c_frac[pos], f[pos] / (rho * V**3 * tau[pos]), label="simulation")
+    ax_f.axhline(wag.force_coefficient, color="k", ls="--", label="Wagner")
+    ax_f.axhline(vk.force_coefficient, color="k", ls=":", label="von Kármán")
+    ax_f.set(xlabel="Wagner c / (B/2)", ylabel=r"$F/(\rho V^3 t)$", xlim=(0, 1.2))
+    ax_f.set_ylim(0, 1.5 * wag.force_coefficient)
+    ax_f.legend()
+
+    q = 0.5 * rho * V * V
+    tau_th = np.linspace(0.0, wagner_time_to_wet(beta_deg, V, half_beam), 400)
+    for name, (s_face, pressure) in sensor_series.items():
+        (line,) = ax_p.plot(tau * 1e3, np.asarray(pressure, dtype=float) / q, label=f"{name} sim")
+        p_th = wagner_sensor_pressure(float(s_face), beta_deg, V, tau_th, rho)
+        ax_p.plot(tau_th * 1e3, p_th / q, ls="--", color=line.get_color(), label=f"{name} Wagner")
+    ax_p.axhline(wag.cp_max, color="k", lw=0.8, ls=":", label="Wagner Cp_max")
+    ax_p.set(xlabel="t - t_impact [ms]", ylabel=r"$C_p = p/(\rho V^2/2)$")
+    ax_p.legend(fontsize="small")
+    fig.suptitle(f"Constant-speed wedge entry, beta = {beta_deg:g} deg, V = {V:g} m/s")
+    out = Path(path)
+    fig.savefig(out, dpi=120)
+    return out
+
+
+def plot_free_drop(
+    path,
+    time,
+    acceleration,
+    beta_deg: float,
+    mass_per_length: float,
+    V0: float,
+    beam: float,
+    rho: float,
+    g: float,
+    t_impact: float,
+    *,
+    acceleration_positive_down: bool = True,
+) -> Path:
+    """PNG: simulated vertical acceleration vs momentum theory (positive downward)."""
+    t, a = _as_series(time, acceleration, "acceleration")
+    a_down = a if acceleration_positive_down else -a
+    zeta_chine = 0.5 * float(beam) / wagner_wetting_factor(beta_deg)
+    theory = free_drop_momentum_theory(
+        beta_deg, mass_per_length, V0, beam, rho=rho, g=g, dt=zeta_chine / (float(V0) * 20_000)
+    )
+    fig, (ax,) = _new_figure(1)
+    ax.plot((t - float(t_impact)) * 1e3, a_down, label="simulation")
+    ax.plot(theory.t * 1e3, theory.acceleration, "k--", label="momentum theory (Wagner c)")
+    ax.axvline(theory.t_chine * 1e3, color="grey", lw=0.8, ls=":", label="chine wets (theory)")
+    ax.set(xlabel="t - t_impact [ms]", ylabel="acceleration, + down [m/s$^2$]")
+    ax.legend()
+    fig.suptitle(f"Free-drop wedge, beta = {beta_deg:g} deg, M = {mass_per_length:g} kg/m, V0 = {V0:g} m/s")
+    out = Path(path)
+    fig.savefig(out, dpi=120)
+    return out
