@@ -13,14 +13,15 @@ _CACHE = {}
 
 
 def shepard_pressure_kernel(smoothing):
-    """P(x) = sum_b V_b P_b W(x - x_b) / sum_b V_b W(x - x_b) over fluid and ghosts (Shepard)."""
+    """P(x) = sum_b V_b P_b W(x - x_b) / sum_b V_b W(x - x_b) over fluid and ghosts (Shepard).
+    The kernel coverage sum_b V_b W(x - x_b) is written too: it is 1 where the support is full."""
     if smoothing.name in _CACHE:
         return _CACHE[smoothing.name]
     w = smoothing.w
 
     @wp.kernel(module="unique")
     def shepard_pressure(nb: NeighbourSet, points: wp.array(dtype=wp.vec3), h: float,
-                         radius: float, pressure: wp.array(dtype=float)):
+                         radius: float, pressure: wp.array(dtype=float), coverage_out: wp.array(dtype=float)):
         i = wp.tid()
         xi = points[i]
         radius2 = radius * radius
@@ -35,6 +36,7 @@ def shepard_pressure_kernel(smoothing):
                 vw = nb.m[b] / nb.rho[b] * wp.static(w)(wp.sqrt(r2), h)
                 coverage += vw
                 weighted += vw * nb.p[b]
+        coverage_out[i] = coverage
         if coverage > DRY_COVERAGE:
             pressure[i] = weighted / coverage
         else:

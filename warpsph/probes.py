@@ -35,6 +35,7 @@ class ProbeSet:
         self._points = (wp.array(np.array(points, dtype=np.float32).reshape(-1, 3), dtype=wp.vec3, device=dev)
                         if points else None)
         self._pressure_out = wp.zeros(len(points), dtype=float, device=dev) if points else None
+        self._coverage_out = wp.zeros(len(points), dtype=float, device=dev) if points else None
         self._gauge_x = (wp.array(np.array([g[1] for g in self._gauges], dtype=np.float32), dtype=float, device=dev)
                          if self._gauges else None)
         self._gauge_out = wp.zeros(len(self._gauges), dtype=float, device=dev) if self._gauges else None
@@ -53,7 +54,8 @@ class ProbeSet:
         solver.build_neighbours(state.x, state.v, state.rho)
         if self._points is not None:
             wp.launch(self._shepard, dim=self._points.shape[0],
-                      inputs=[solver.nb, self._points, m.h, m.radius, self._pressure_out], device=m.device)
+                      inputs=[solver.nb, self._points, m.h, m.radius, self._pressure_out, self._coverage_out],
+                      device=m.device)
             values = self._pressure_out.numpy()
             for i, a, b in self._pressure_slices:
                 out[i] = values[a:b].mean()

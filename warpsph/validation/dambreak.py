@@ -173,7 +173,10 @@ def time_average(t: np.ndarray, v: np.ndarray, t0: float, t1: float) -> float:
     if t.size < 2 or t[0] > t0 or t[-1] < t1:
         return math.nan
     knots = np.concatenate(([t0], t[(t > t0) & (t < t1)], [t1]))
-    return float(np.trapezoid(np.interp(knots, t, v), knots) / (t1 - t0))
+    values = np.interp(knots, t, v)
+    # Trapezoid rule by hand: np.trapezoid is numpy >= 2 only, np.trapz is gone in numpy 2.x.
+    integral = np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(knots))
+    return float(integral / (t1 - t0))
 
 
 def _rms_difference(t_a, v_a, t_b, v_b, t0: float, t1: float, shift: float = 0.0) -> float:

@@ -1,0 +1,80 @@
+"""Smoothing functions against their closed forms: value, derivative, normalisation, lattice sums."""
+import math
+
+import numpy as np
+import pytest
+import warp as wp
+
+from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
+from warpsph.initial import lattice
+from warpsph.kernels.probes import shepard_pressure_kernel
+from tests.conftest import neighbour_set
+
+
+def _eval(sm, r, h):
+    @wp.kernel(module="unique")
+    def evaluate(r: wp.array(dtype=float), h: float, w: wp.array(dtype=float), dw: wp.array(dtype=float)):
+        i = wp.tid()
+        w[i] = wp.static(sm.w)(r[i], h)
+        dw[i] = wp.static(sm.dw)(r[i], h)
+
+    ra = wp.array(np.asarray(r, dtype=np.float32), dtype=float)
+    w = wp.zeros(len(r), dtype=float)
+    dw = wp.zeros(len(r), dtype=float)
+    wp.launch(evaluate, dim=len(r), inputs=[ra, h, w, dw])
+    return w.numpy().astype(np.float64), dw.numpy().astype(np.float64)
+
+
+def gaussian_reference(r, h):
+    q = r / h
+    return np.where(q < 3, (np.exp(-q * q) - math.exp(-9)) / (math.pi * h * h * (1 - 10 * math.exp(-9))), 0.0)
+
+
+def wendland_reference(r, h):
+    q = r / h
+    return np.where(q < 2, 7 / (4 * math.pi * h * h) * (1 - q / 2) ** 4 * (2 * q + 1), 0.0)
+
+
+@pytest.mark.parametrize("name,ref", [("gaussian", gaussian_reference), ("wendland", wendland_reference)])
+def test_values_and_derivative_match_closed_form(name, ref):
+    sm = SMOOTHING_FUNCTIONS[name]
+    h = 0.02
+    r = np.linspace(0.0, 3.2 * h, 161)
+    w, dw = _eval(sm, r, h)
+    np.testing.assert_allclose(w, ref(r, h), rtol=2e-5, atol=1e-6 * ref(0.0, h))
+    # derivative against a central difference of the closed form
+    e = 1e-7
+    fd = (ref(r + e, h) - ref(r - e, h)) / (2 * e)
+    inside = r < (sm.support * h - 2 * e)
+    np.testing.assert_allclose(dw[inside], fd[inside], rtol=1e-3, atol=1e-4 * abs(fd).max())
+    assert w[r >= sm.support * h].max() == 0.0
+
+
+@pytest.mark.parametrize("name", ["gaussian", "wendland"])
+def test_continuous_normalisation(name):
+    """Integral of W over the plane is 1 (2D), by quadrature of the closed form."""
+    sm = SMOOTHING_FUNCTIONS[name]
+    h = 1.0
+    r = np.linspace(0.0, sm.support * h, 200001)
+    ref = gaussian_reference if name == "gaussian" else wendland_reference
+    integral = np.trapezoid(ref(r, h) * 2 * math.pi * r, r)
+    assert integral == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("name,h_over_dx", [("gaussian", 1.33), ("wendland", 1.6), ("wendland", 2.0)])
+def test_lattice_sum_is_one_inside(name, h_over_dx):
+    """sum_b V_b W_ab = 1 within 0.5 % for a particle deep inside a lattice. (Wendland C2 needs
+    h/dx >= 1.6 for that: at 1.33, its support of 2.66 dx gives 1.009.)"""
+    sm = SMOOTHING_FUNCTIONS[name]
+    dx = 0.01
+    h = h_over_dx * dx
+    radius = sm.support * h
+    x = lattice(0.0, 0.3, 0.0, 0.3, dx)
+    vol = dx * dx
+    nb, grid = neighbour_set(x, rho=np.full(len(x), 1000.0), m=np.full(len(x), 1000.0 * vol), radius=radius)
+    centre = np.array([[0.155, 0.155, 0.0]], dtype=np.float32)
+    pts = wp.array(centre, dtype=wp.vec3)
+    p = wp.zeros(1, dtype=float)
+    cov = wp.zeros(1, dtype=float)
+    wp.launch(shepard_pressure_kernel(sm), dim=1, inputs=[nb, pts, h, radius, p, cov])
+    assert cov.numpy()[0] == pytest.approx(1.0, abs=5e-3)

@@ -1,0 +1,99 @@
+"""Run time vs error of the still-water tank: smoothing function x h/dx x integrator x resolution.
+
+For each setting it runs `tank` for 12 sqrt(H/g) (or --t-end) and reports particle-steps per
+second and wall time beside the error reached: the worst probe's mean pressure over the last
+sqrt(H/g) against the model's own EOS hydrostatic pressure, the worst oscillation amplitude
+(half peak-to-peak after the first sqrt(H/g)), and particles outside the tank.
+
+    python tools/bench_tank.py                    # the default matrix at 40 /m
+    python tools/bench_tank.py --resolution 20 --resolution 40 --t-end 1.0
+Writes tools/results/bench_tank.csv and .md (or --out DIR).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from warpsph.config import load_scene_file
+from warpsph.initial import eos_hydrostatic_pressure
+from warpsph.io.hdf5 import read_probes
+from warpsph.runner import run
+from warpsph.scenes import scene_path
+
+SETTINGS = [  # (smoothing, h/dx, integrator)
+    ("gaussian", 1.33, "predictor_corrector"),
+    ("gaussian", 1.33, "verlet"),
+    ("wendland", 1.33, "predictor_corrector"),
+    ("wendland", 2.0, "predictor_corrector"),
+    ("wendland", 2.0, "verlet"),
+]
+
+
+def tank_errors(run_dir: Path):
+    data = read_probes(run_dir / "run.h5")
+    scene = data["attrs"]["scene"]
+    f = scene["fluid"]
+    t = data["probes"]["time"]
+    t_ref = math.sqrt(f["depth"] / scene["numerics"]["gravity"])
+    worst_mean, worst_osc = 0.0, 0.0
+    for probe in scene["probes"]:
+        depth = f["depth"] - probe["y"]
+        ref = eos_hydrostatic_pressure(depth, f["density"], f["sound_speed"], f["gamma"], scene["numerics"]["gravity"])
+        series = data["probes"][probe["name"]]
+        late = series[t >= t[-1] - t_ref]
+        settled = series[t >= min(t_ref, 0.5 * t[-1])]
+        worst_mean = max(worst_mean, abs(late.mean() / ref - 1.0))
+        worst_osc = max(worst_osc, 0.5 * (settled.max() - settled.min()) / ref)
+    return worst_mean, worst_osc, int(data["attrs"].get("particles_outside", -1))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--resolution", type=float, action="append", help="particles per metre (repeatable)")
+    ap.add_argument("--t-end", type=float, default=None, help="simulated seconds [default: scene's 12 sqrt(H/g)]")
+    ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
+    ap.add_argument("--only", type=int, action="append", help="indices into the settings matrix")
+    args = ap.parse_args(argv)
+    resolutions = args.resolution or [40.0]
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    settings = [SETTINGS[i] for i in args.only] if args.only else SETTINGS
+    for res in resolutions:
+        for smoothing, h_over_dx, integrator in settings:
+            sets = [f"numerics.resolution={res}", f"numerics.smoothing='{smoothing}'",
+                    f"numerics.h_over_dx={h_over_dx}", f"numerics.integrator='{integrator}'"]
+            if args.t_end:
+                sets.append(f"run.t_end={args.t_end}")
+            scene = load_scene_file(scene_path("tank"), sets)
+            with tempfile.TemporaryDirectory() as tmp:
+                result = run(scene, Path(tmp) / "tank", progress=False)
+                mean_err, osc, outside = tank_errors(result.out_dir)
+            row = {"resolution": res, "smoothing": smoothing, "h_over_dx": h_over_dx, "integrator": integrator,
+                   "particles": result.particle_count, "steps": result.steps,
+                   "sim_time_s": round(result.sim_time, 4), "wall_s": round(result.wall_time_s, 2),
+                   "particle_steps_per_s": round(result.particle_steps_per_s),
+                   "worst_mean_error_pct": round(100 * mean_err, 4), "worst_oscillation_pct": round(100 * osc, 4),
+                   "particles_outside": outside}
+            rows.append(row)
+            print(" | ".join(f"{k}={v}" for k, v in row.items()), flush=True)
+    with open(args.out / "bench_tank.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    with open(args.out / "bench_tank.md", "w") as fh:
+        keys = list(rows[0])
+        fh.write("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n")
+        for r in rows:
+            fh.write("| " + " | ".join(str(r[k]) for k in keys) + " |\n")
+    print(f"wrote {args.out / 'bench_tank.csv'} and {args.out / 'bench_tank.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
