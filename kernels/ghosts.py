@@ -106,3 +106,29 @@ def wall_ghost_kernel(hydrostatic: bool):
 
     _CACHE[hydrostatic] = mirror_fluid_about_walls
     return mirror_fluid_about_walls
+
+
+@wp.kernel
+def reflect_through_walls(
+    x: wp.array(dtype=wp.vec2),
+    v: wp.array(dtype=wp.vec2),
+    plane_point: wp.array(dtype=wp.vec2),
+    plane_normal: wp.array(dtype=wp.vec2),
+    reflections: wp.array(dtype=int),
+):
+    """Impermeability safeguard: a particle found behind a wall (a free-surface tip whose negative
+    pressure pulled it onto its own ghost) is mirrored back with its normal velocity reversed.
+    Every such event is counted and reported, so a run shows how often the ghosts alone failed."""
+    i = wp.tid()
+    xi = x[i]
+    for k in range(plane_point.shape[0]):
+        n = plane_normal[k]
+        d = wp.dot(xi - plane_point[k], n)
+        if d < 0.0:
+            xi = xi - 2.0 * d * n
+            vi = v[i]
+            vn = wp.dot(vi, n)
+            if vn < 0.0:
+                v[i] = vi - 2.0 * vn * n
+            wp.atomic_add(reflections, 0, 1)
+    x[i] = xi

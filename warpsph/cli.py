@@ -63,7 +63,8 @@ def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool):
     console.print(f"done: {result.particle_count} particles, {result.steps} steps, "
                   f"{result.wall_time_s:.1f} s wall ({result.compile_time_s:.1f} s compile before), "
                   f"{result.particle_steps_per_s:.3g} particle-steps/s, "
-                  f"{result.particles_outside} particles outside the tank; files in {result.out_dir}")
+                  f"{result.particles_outside} particles outside the tank, {result.wall_reflections} wall "
+                  f"reflections; files in {result.out_dir}")
     return result
 
 
@@ -106,6 +107,52 @@ def run_scene_file(file: Path = typer.Argument(..., help="a scene TOML file"),
                    quiet: bool = QUIET, overwrite: bool = OVERWRITE):
     """Run a scene file."""
     _run(_load(file, resolution, t_end, set_), out, device, quiet, overwrite)
+
+
+@app.command("validate")
+def validate(name: str = typer.Argument(..., help="a validated scene: " + ", ".join(sorted(__import__("warpsph.validate", fromlist=["VALIDATIONS"]).VALIDATIONS))),
+             out: Optional[Path] = OUT, resolution: Optional[float] = RESOLUTION, t_end: Optional[float] = T_END,
+             device: str = DEVICE, set_: Optional[List[str]] = SET, quiet: bool = QUIET,
+             rerun: bool = typer.Option(False, "--rerun", help="run again even if DIR/run.h5 exists"),
+             plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNGs (needs matplotlib)")):
+    """Run a scene (or read an existing --out run) and compare it with its reference data."""
+    from rich.table import Table
+
+    from .io.hdf5 import read_probes
+    from .validate import VALIDATIONS, validate_run
+    from .validation.dambreak import MissingReferenceError
+
+    if name not in VALIDATIONS:
+        _fail(f"no validation for {name!r}; validated scenes: {', '.join(sorted(VALIDATIONS))}")
+    out = out or Path("runs") / name
+    h5 = out / "run.h5"
+    if rerun or not h5.exists():
+        try:
+            path = scene_path(name)
+        except KeyError:
+            _fail(f"no scene named {name!r}")
+        _run(_load(path, resolution, t_end, set_), out, device, quiet, overwrite=rerun)
+    else:
+        status = read_probes(h5)["attrs"].get("status")
+        if status != "completed":
+            _fail(f"{h5} is from a run that did not complete (status {status!r}); pass --rerun")
+        console.print(f"reading the existing run in {out} (pass --rerun to run again)")
+    try:
+        metrics, rows = validate_run(name, out, plots=plots)
+    except MissingReferenceError as exc:
+        _fail(f"reference data missing: {exc}")
+    except FileNotFoundError as exc:
+        _fail(str(exc))
+    except ImportError as exc:
+        _fail(f"{exc} (or pass --no-plots)")
+    table = Table(title=f"{name}: resolution {metrics['run']['resolution']:g} /m, {metrics['run']['smoothing']}, "
+                        f"wall {metrics['run']['wall_time_s']:.1f} s")
+    for col in ("metric", "reference", "simulated", "error", "check"):
+        table.add_column(col)
+    for row in rows:
+        table.add_row(*row)
+    Console().print(table)
+    console.print(f"metrics: {out / 'metrics.json'}")
 
 
 def main():  # pragma: no cover

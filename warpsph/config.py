@@ -5,6 +5,7 @@ keys are rejected. `SceneError` messages name the field (dotted path) and what i
 """
 from __future__ import annotations
 
+import ast
 import copy
 import dataclasses
 import json
@@ -95,6 +96,7 @@ class ProbeSpec:
 class Scene:
     name: str = spec(doc="scene name")
     description: str = spec("", doc="one line shown by `warpsph list`")
+    parameters: dict = spec(factory=dict, doc="named numbers that numeric fields may use in expressions")
     tank: TankSpec = spec(factory=TankSpec)
     fluid: FluidSpec = spec(factory=FluidSpec)
     numerics: NumericsSpec = spec(factory=NumericsSpec)
@@ -148,7 +150,7 @@ def _check_scalar(value, tp, where: str, meta: dict):
     return value
 
 
-def _build(cls, data, where: str):
+def _build(cls, data, where: str, params: dict):
     if not isinstance(data, dict):
         raise SceneError(f"scene field '{where or 'scene'}': expected a table, got {data!r}")
     hints = get_type_hints(cls)
@@ -164,21 +166,93 @@ def _build(cls, data, where: str):
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise SceneError(f"scene field '{path}': missing (required): {f.metadata.get('doc', '')}")
             continue
-        kwargs[f.name] = _convert(hints[f.name], data[f.name], path, f.metadata)
+        kwargs[f.name] = _convert(hints[f.name], data[f.name], path, f.metadata, params)
     return cls(**kwargs)
 
 
-def _convert(tp, value, path, meta):
+def _convert(tp, value, path, meta, params):
+    if tp is dict:
+        return _parameters(value, path)
     if dataclasses.is_dataclass(tp):
-        return _build(tp, value, path)
+        return _build(tp, value, path, params)
     if get_origin(tp) is list:
         (item_tp,) = get_args(tp)
         if not isinstance(value, list):
             raise SceneError(f"scene field '{path}': expected a list, got {value!r}")
         if dataclasses.is_dataclass(item_tp):
-            return [_build(item_tp, v, f"{path}[{i}]") for i, v in enumerate(value)]
-        return [_check_scalar(v, item_tp, f"{path}[{i}]", meta) for i, v in enumerate(value)]
-    return _check_scalar(value, tp, path, meta)
+            return [_build(item_tp, v, f"{path}[{i}]", params) for i, v in enumerate(value)]
+        return [_check_scalar(_maybe_expression(v, item_tp, f"{path}[{i}]", params), item_tp,
+                              f"{path}[{i}]", meta) for i, v in enumerate(value)]
+    return _check_scalar(_maybe_expression(value, tp, path, params), tp, path, meta)
+
+
+# ---------------------------------------------------------------------------------------------
+# Parameters and expressions: `[parameters] H = 0.6` and `depth = "H"`, `length = "5.366 * H"`
+# ---------------------------------------------------------------------------------------------
+
+_FUNCTIONS = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp,
+              "log": math.log, "radians": math.radians, "degrees": math.degrees, "min": min, "max": max}
+_CONSTANTS = {"pi": math.pi}
+_BINARY = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
+           ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b}
+
+
+def _parameters(value, path) -> dict:
+    if not isinstance(value, dict):
+        raise SceneError(f"scene field '{path}': expected a table of named numbers")
+    out = {}
+    for name, v in value.items():
+        if not name.isidentifier() or name in _FUNCTIONS or name in _CONSTANTS:
+            raise SceneError(f"scene field '{path}.{name}': not a usable parameter name")
+        if isinstance(v, str):
+            v = evaluate_expression(v, out, f"{path}.{name}")
+        out[name] = _check_scalar(v, float, f"{path}.{name}", {})
+    return out
+
+
+def _maybe_expression(value, tp, path, params):
+    if tp in (float, int) and isinstance(value, str):
+        result = evaluate_expression(value, params, path)
+        return int(round(result)) if tp is int and float(result).is_integer() else result
+    return value
+
+
+def evaluate_expression(text: str, params: dict, path: str) -> float:
+    """Arithmetic on numbers, parameters, pi and a few math functions; nothing else is evaluated."""
+    try:
+        tree = ast.parse(text, mode="eval")
+    except SyntaxError:
+        raise SceneError(f"scene field '{path}': {text!r} is not a number or an arithmetic expression") from None
+
+    def ev(node):
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+            return float(node.value)
+        if isinstance(node, ast.Name):
+            if node.id in params:
+                return params[node.id]
+            if node.id in _CONSTANTS:
+                return _CONSTANTS[node.id]
+            raise SceneError(f"scene field '{path}': unknown name {node.id!r} in {text!r}; parameters: "
+                             + (", ".join(sorted(params)) or "(none defined in [parameters])"))
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+            return _BINARY[type(node.op)](ev(node.left), ev(node.right))
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            v = ev(node.operand)
+            return -v if isinstance(node.op, ast.USub) else v
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCTIONS
+                and not node.keywords):
+            return float(_FUNCTIONS[node.func.id](*[ev(a) for a in node.args]))
+        raise SceneError(f"scene field '{path}': {text!r}: only numbers, parameters, + - * / **, pi and "
+                         f"{', '.join(sorted(_FUNCTIONS))} are allowed")
+
+    try:
+        return ev(tree)
+    except (ArithmeticError, ValueError) as exc:
+        if isinstance(exc, SceneError):
+            raise
+        raise SceneError(f"scene field '{path}': {text!r} cannot be evaluated: {exc}") from None
 
 
 def _join(where, name):
@@ -238,7 +312,8 @@ def scene_from_dict(data: dict, overrides: list[str] | tuple = ()) -> Scene:
     data = copy.deepcopy(data)
     for assignment in overrides:
         apply_override(data, assignment)
-    scene = _build(Scene, data, "")
+    params = _parameters(data.get("parameters", {}), "parameters")
+    scene = _build(Scene, data, "", params)
     validate_scene(scene)
     return scene
 

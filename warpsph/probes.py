@@ -83,7 +83,8 @@ class ProbeSet:
         wp.launch(probe_kernels.connected_extreme, dim=solver.n_fluid,
                   inputs=[solver.nb, lo, hi, axis, 1.5 * m.dx, self._extreme_out], device=m.device)
         value = float(self._extreme_out.numpy()[0])
-        return value if value > -big else float("nan")
+        # a particle centre sits dx/2 inside the edge of the water it represents
+        return value + 0.5 * m.dx if value > -big else float("nan")
 
 
 def _sensor_points(p):

@@ -33,6 +33,7 @@ class RunResult:
     compile_time_s: float
     particle_count: int
     particles_outside: int
+    wall_reflections: int
     evaluations: int
 
     @property
@@ -121,6 +122,7 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
 
     status, message = "completed", ""
     outside = 0
+    health = {"wall_reflections": 0}
     t0 = time.perf_counter()
     next_flush = run_cfg.output_interval
     reporter = _Progress(run_cfg.t_end, scene.name) if progress else _Quiet()
@@ -132,13 +134,15 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
                 if st.step % run_cfg.probe_every == 0:
                     take_sample()
                 if st.time >= next_flush:
-                    outside = max(outside, sim.check_health()["outside"])
+                    health = sim.check_health()
+                    outside = max(outside, health["outside"])
                     flush()
                     next_flush += run_cfg.output_interval
                     wall = time.perf_counter() - t0
                     reporter.update(t=min(st.time, run_cfg.t_end), dt=dt,
                                     rate=sim.model.n_fluid * st.step / max(wall, 1e-9))
-            outside = max(outside, sim.check_health()["outside"])
+            health = sim.check_health()
+            outside = max(outside, health["outside"])
     except KeyboardInterrupt:
         status, message = "interrupted", "interrupted by the user"
     except BlowUpError as exc:
@@ -146,12 +150,14 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
     finally:
         flush()
         wall = time.perf_counter() - t0
-        h5.set_attrs(status=status, steps=st.step, wall_time_s=wall, particles_outside=outside)
+        reflections = int(sim.solver.wall_reflections.numpy()[0])
+        h5.set_attrs(status=status, steps=st.step, wall_time_s=wall, particles_outside=outside,
+                     wall_reflections=reflections)
         h5.close()
 
     result = RunResult(out_dir=out_dir, status=status, steps=st.step, sim_time=st.time,
                        wall_time_s=wall, compile_time_s=compile_time, particle_count=sim.model.n_fluid,
-                       particles_outside=outside, evaluations=sim.evaluations)
+                       particles_outside=outside, wall_reflections=reflections, evaluations=sim.evaluations)
     if status != "completed":
         raise RunStopped(f"{message} at t = {st.time:.6g} s (step {st.step}); the files written so far "
                          f"are valid: {out_dir / 'run.h5'}, {out_dir / 'probes.csv'}", result)

@@ -35,6 +35,7 @@ class Simulation:
         """One time step (and, every `reinit_every` steps, an MLS density re-initialisation)."""
         st = self.state
         dt = self.integrator.step(st)
+        self.solver.enforce_walls(st.x, st.v)
         st.time += dt
         st.step += 1
         st.dt_prev = dt

@@ -45,6 +45,7 @@ class Solver:
         self.rho_scratch = wp.zeros(n, dtype=float, device=dev)
         self.used_shepard = wp.zeros(n, dtype=int, device=dev)
         self.health_counts = wp.zeros(3, dtype=int, device=dev)
+        self.wall_reflections = wp.zeros(1, dtype=int, device=dev)
 
         self._allocate_neighbours(self._ghost_estimate())
 
@@ -130,6 +131,13 @@ class Solver:
         wp.copy(rho, self.rho_scratch)
         return int(self.used_shepard.numpy().sum())
 
+    def enforce_walls(self, x: wp.array, v: wp.array) -> None:
+        """Mirror back any particle that ended a step behind a wall (counted in wall_reflections)."""
+        if self.has_walls:
+            wp.launch(ghosts.reflect_through_walls, dim=self.n_fluid,
+                      inputs=[x, v, self.plane_point, self.plane_normal, self.wall_reflections],
+                      device=self.model.device)
+
     # -- health ---------------------------------------------------------------------------------
     def health(self, x: wp.array, v: wp.array, rho: wp.array) -> dict:
         m = self.model
@@ -139,4 +147,5 @@ class Solver:
                   inputs=[x, v, rho, wp.vec2(*m.box_lo), wp.vec2(*m.box_hi), 0.5 * rho0, 2.0 * rho0,
                           self.health_counts], device=m.device)
         c = self.health_counts.numpy()
-        return {"nonfinite": int(c[0]), "outside": int(c[1]), "density_out_of_range": int(c[2])}
+        return {"nonfinite": int(c[0]), "outside": int(c[1]), "density_out_of_range": int(c[2]),
+                "wall_reflections": int(self.wall_reflections.numpy()[0])}
