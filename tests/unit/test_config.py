@@ -19,7 +19,9 @@ def test_named_scenes_load():
     ("numerics.cfl=2.0", "'numerics.cfl': 2.0 is out of range"),
     ("numerics.resolution=-5", "'numerics.resolution'"),
     ("fluid.sound_speed=0", "'fluid.sound_speed': 0.0 is out of range; allowed: > 0.0"),
-    ("fluid.depth='deep'", "'fluid.depth': expected a number"),
+    ("fluid.depth='deep'", "'fluid.depth': unknown name 'deep'"),
+    ("fluid.depth=[1, 2]", "'fluid.depth': expected a number"),
+    ("fluid.depth='open(1)'", "only numbers, parameters"),
     ("fluid.colour=3", "'fluid.colour': unknown key"),
     ("fluid.depth=0.7", "'fluid.depth': 0.7 m exceeds tank.height"),
     ("tank.walls=['left','roof']", "'tank.walls[1]': 'roof' is not allowed"),
@@ -57,3 +59,23 @@ def test_bad_file(tmp_path):
     bad.write_text("name = \n")
     with pytest.raises(SceneError, match="not valid TOML"):
         load_scene_file(bad)
+
+
+def test_parameters_and_expressions():
+    d = tank_dict()
+    d["parameters"] = {"H": 0.4, "c": "10 * sqrt(9.81 * H)"}
+    d["fluid"]["depth"] = "H"
+    d["fluid"]["sound_speed"] = "c"
+    s = scene_from_dict(d)
+    assert s.fluid.depth == 0.4 and abs(s.fluid.sound_speed - 10 * (9.81 * 0.4) ** 0.5) < 1e-12
+    # a parameter override re-derives everything that uses it
+    s = scene_from_dict(d, ["parameters.H=0.3"])
+    assert s.fluid.depth == 0.3 and abs(s.fluid.sound_speed - 10 * (9.81 * 0.3) ** 0.5) < 1e-12
+    assert s.to_dict()["fluid"]["depth"] == 0.3  # the resolved scene holds numbers
+
+
+def test_dambreak_scales_with_H():
+    s = load_scene_file(scene_path("dambreak"), ["parameters.H=0.6"])
+    assert abs(s.tank.length - 3.2196) < 1e-9 and s.fluid.width == 1.2
+    wall = {p.name: p for p in s.probes}["p_wall_016"]
+    assert abs(wall.y - 0.16) < 1e-3 and wall.x == s.tank.length
