@@ -51,7 +51,10 @@ _CACHE = {}
 
 
 def wall_ghost_kernel(hydrostatic: bool):
-    """Ghosts about straight walls given as lines (point, inward unit normal), static walls."""
+    """Ghosts about straight static walls given as lines (point, inward unit normal). The sources
+    are the fluid and the body ghosts: a body ghost near a wall gets its image too (method of
+    images), which is what makes a symmetry plane through a body exact. An image keeps the owner of
+    its source (fluid images are wall ghosts, body-ghost images stay with their body)."""
     if hydrostatic in _CACHE:
         return _CACHE[hydrostatic]
 
@@ -65,7 +68,7 @@ def wall_ghost_kernel(hydrostatic: bool):
     @wp.kernel(module="unique")
     def mirror_fluid_about_walls(
         nb: NeighbourSet,
-        n_fluid: int,
+        first_slot: int,
         plane_point: wp.array(dtype=wp.vec2),
         plane_normal: wp.array(dtype=wp.vec2),
         corner_first: wp.array(dtype=int),
@@ -82,6 +85,9 @@ def wall_ghost_kernel(hydrostatic: bool):
         rho_a = nb.rho[a]
         p_a = nb.p[a]
         m_a = nb.m[a]
+        owner = OWNER_WALL
+        if nb.owner[a] >= 0:
+            owner = nb.owner[a]
         zero = wp.vec2(0.0, 0.0)
         for k in range(plane_point.shape[0]):
             n = plane_normal[k]
@@ -89,8 +95,8 @@ def wall_ghost_kernel(hydrostatic: bool):
             if d > 0.0 and d < radius:
                 xg = xa - 2.0 * d * n
                 state = ghost_state(eos, gravity, xa, xg, rho_a, p_a)
-                emit_ghost(nb, counter, n_fluid, capacity, xg, reflect_velocity(va, zero, n),
-                           state[0], state[1], m_a, OWNER_WALL)
+                emit_ghost(nb, counter, first_slot, capacity, xg, reflect_velocity(va, zero, n),
+                           state[0], state[1], m_a, owner)
         for c in range(corner_first.shape[0]):
             i = corner_first[c]
             j = corner_second[c]
@@ -102,7 +108,7 @@ def wall_ghost_kernel(hydrostatic: bool):
                 xg = xa - 2.0 * di * ni - 2.0 * dj * nj
                 state = ghost_state(eos, gravity, xa, xg, rho_a, p_a)
                 vg = reflect_velocity(reflect_velocity(va, zero, ni), zero, nj)
-                emit_ghost(nb, counter, n_fluid, capacity, xg, vg, state[0], state[1], m_a, OWNER_WALL)
+                emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], m_a, owner)
 
     _CACHE[hydrostatic] = mirror_fluid_about_walls
     return mirror_fluid_about_walls

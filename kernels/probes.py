@@ -5,8 +5,9 @@ import warp as wp
 
 from .neighbours import OWNER_FLUID, NeighbourSet, planar
 
-# Below this kernel coverage sum_b V_b W_ab a probe point is taken as dry (atmospheric, P = 0).
-DRY_COVERAGE = wp.constant(0.1)
+# Below this kernel coverage sum_b V_b W_ab a probe point is taken as dry (atmospheric, P = 0): a
+# point in the air within a kernel radius of the water would otherwise get the water's pressure.
+DRY_COVERAGE = wp.constant(0.5)
 SQRT_PI = wp.constant(math.sqrt(math.pi))
 
 _CACHE = {}

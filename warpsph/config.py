@@ -40,6 +40,7 @@ class TankSpec:
     height: float = spec(lo=0.0, lo_open=True, doc="wall height [m] (sizes the domain; the top is open)")
     walls: list[str] = spec(factory=lambda: ["left", "right", "floor"],
                             choices=("left", "right", "floor"), doc="which walls exist")
+    symmetric: int = spec(0, lo=0, hi=1, doc="1: the left wall x = 0 is a symmetry plane (half domain)")
 
 
 @dataclass(kw_only=True)
@@ -93,6 +94,31 @@ class ProbeSpec:
 
 
 @dataclass(kw_only=True)
+class SensorSpec:
+    name: str = spec(doc="sensor name (a probe series /probes/<name>)")
+    face: int = spec(0, lo=0, doc="face index: face i runs from vertex i to vertex i+1")
+    distance: float = spec(lo=0.0, doc="distance along the face from its first vertex [m]")
+
+
+@dataclass(kw_only=True)
+class BodySpec:
+    name: str = spec(doc="body name (/body/<name> in run.h5)")
+    shape: str = spec("wedge", choices=("wedge", "polygon"), doc="wedge from beam and deadrise, or vertices")
+    beam: float = spec(0.5, lo=0.0, lo_open=True, doc="wedge: beam (chine to chine) [m]")
+    deadrise: float = spec(15.0, lo=0.0, lo_open=True, hi=89.0, doc="wedge: deadrise angle [deg]")
+    side_height: float = spec(0.15, lo=0.0, doc="wedge: vertical sides above the chines [m] (0: a bare triangle)")
+    vertices: list[list[float]] = spec(factory=list, doc="polygon: [[x, y], ...] in the body frame [m], counter-clockwise")
+    position: list[float] = spec(factory=lambda: [0.0, 0.0], doc="world position of the body frame origin at t = 0 [m] (wedge: the apex)")
+    motion: str = spec("free_drop", choices=("fixed", "prescribed", "free_drop"),
+                       doc="fixed, prescribed (constant velocity) or free_drop (vertical, under gravity and the fluid force)")
+    velocity: list[float] = spec(factory=lambda: [0.0, 0.0], doc="initial (free_drop) or constant (prescribed) velocity [m/s]")
+    mass: float = spec(1.0, lo=0.0, lo_open=True, doc="mass per unit length of the whole body [kg/m] (free_drop)")
+    carve: bool = spec(False, doc="remove the water inside the body at t = 0 (else overlap is an error)")
+    face_samples: float = spec(1.0, lo=0.1, hi=10.0, doc="pressure samples along each face per dx (pressure integral, face profile)")
+    sensors: list[SensorSpec] = spec(factory=list, doc="pressure sensors on the faces, moving with the body")
+
+
+@dataclass(kw_only=True)
 class Scene:
     name: str = spec(doc="scene name")
     description: str = spec("", doc="one line shown by `warpsph list`")
@@ -102,6 +128,7 @@ class Scene:
     numerics: NumericsSpec = spec(factory=NumericsSpec)
     run: RunSpec = spec(factory=RunSpec)
     probes: list[ProbeSpec] = spec(factory=list)
+    bodies: list[BodySpec] = spec(factory=list)
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -179,10 +206,7 @@ def _convert(tp, value, path, meta, params):
         (item_tp,) = get_args(tp)
         if not isinstance(value, list):
             raise SceneError(f"scene field '{path}': expected a list, got {value!r}")
-        if dataclasses.is_dataclass(item_tp):
-            return [_build(item_tp, v, f"{path}[{i}]", params) for i, v in enumerate(value)]
-        return [_check_scalar(_maybe_expression(v, item_tp, f"{path}[{i}]", params), item_tp,
-                              f"{path}[{i}]", meta) for i, v in enumerate(value)]
+        return [_convert(item_tp, v, f"{path}[{i}]", meta, params) for i, v in enumerate(value)]
     return _check_scalar(_maybe_expression(value, tp, path, params), tp, path, meta)
 
 
@@ -343,7 +367,7 @@ def validate_scene(scene: Scene) -> None:
     if f.depth < 4 * dx or f.width < 4 * dx:
         raise SceneError(f"scene field 'numerics.resolution': {scene.numerics.resolution} /m gives "
                          f"fewer than 4 particles across the water block; raise it")
-    names = [p.name for p in scene.probes]
+    names = [p.name for p in scene.probes] + [s.name for b in scene.bodies for s in b.sensors]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
         raise SceneError(f"scene field 'probes': duplicate probe names {sorted(dup)}")
@@ -355,3 +379,15 @@ def validate_scene(scene: Scene) -> None:
             raise SceneError(f"scene field 'probes[{i}].x': {p.x} m is outside the tank [0, {t.length}]")
         if p.kind == "pressure" and not (0.0 <= p.y <= t.height):
             raise SceneError(f"scene field 'probes[{i}].y': {p.y} m is outside the tank [0, {t.height}]")
+    for i, s in enumerate(sensor for b in scene.bodies for sensor in b.sensors):
+        if not s.name or not s.name.replace("_", "").isalnum():
+            raise SceneError(f"scene field 'bodies.sensors[{i}].name': {s.name!r} must be letters, digits and underscores")
+    body_names = [b.name for b in scene.bodies]
+    if len(set(body_names)) != len(body_names):
+        raise SceneError(f"scene field 'bodies': duplicate body names {body_names}")
+    if t.symmetric and "left" not in t.walls:
+        raise SceneError("scene field 'tank.symmetric': the symmetry plane is the left wall; add 'left' to tank.walls")
+    # geometry checks of bodies (closed convex polygon, inside the tank, no overlap) live with the geometry
+    from .bodies import validate_bodies
+
+    validate_bodies(scene)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import warp as wp
 
+from .bodies import BodyState
+from .kernels import bodies as body_kernels
 from .kernels import integrate
 
 
@@ -23,19 +25,31 @@ class PredictorCorrector:
         self.x_half = wp.zeros(n, dtype=wp.vec2, device=dev)
         self.v_half = wp.zeros(n, dtype=wp.vec2, device=dev)
         self.rho_half = wp.zeros(n, dtype=float, device=dev)
+        self.body_half = None
 
     def step(self, state) -> float:
         s = self.solver
         dev = s.model.device
-        s.eval_rates(state.x, state.v, state.rho)
+        body = state.body
+        s.eval_rates(state.x, state.v, state.rho, body)
         dt = s.time_step(state.rho)
         wp.launch(integrate.euler_update, dim=s.n_fluid,
                   inputs=[state.x, state.v, state.rho, state.v, s.accel, s.drho_dt, 0.5 * dt,
                           self.x_half, self.v_half, self.rho_half], device=dev)
-        s.eval_rates(self.x_half, self.v_half, self.rho_half)
+        if body is not None:
+            if self.body_half is None:
+                self.body_half = BodyState.like(body)
+            half = self.body_half
+            wp.launch(body_kernels.body_euler_update, dim=s.n_bodies,
+                      inputs=[body.pos, body.vel, body.vel, s.body_accel, 0.5 * dt, half.pos, half.vel], device=dev)
+        s.eval_rates(self.x_half, self.v_half, self.rho_half, self.body_half)
         wp.launch(integrate.euler_update, dim=s.n_fluid,
                   inputs=[state.x, state.v, state.rho, self.v_half, s.accel, s.drho_dt, dt,
                           state.x, state.v, state.rho], device=dev)
+        if body is not None:
+            wp.launch(body_kernels.body_euler_update, dim=s.n_bodies,
+                      inputs=[body.pos, body.vel, self.body_half.vel, s.body_accel, dt, body.pos, body.vel],
+                      device=dev)
         return dt
 
     def after_reinit(self, state) -> None:
@@ -53,12 +67,15 @@ class Verlet:
 
     def step(self, state) -> float:
         s = self.solver
-        s.eval_rates(state.x, state.v, state.rho)
+        s.eval_rates(state.x, state.v, state.rho, state.body)
         dt = s.time_step(state.rho)
         euler = state.step == 0 or state.step % self.euler_every == 0 or state.history.pop("euler", False)
         wp.launch(integrate.verlet_update, dim=s.n_fluid,
                   inputs=[state.x, state.v, state.v_prev, state.rho, state.rho_prev, s.accel,
                           s.drho_dt, dt, state.dt_prev, int(euler)], device=s.model.device)
+        if state.body is not None:
+            wp.launch(body_kernels.body_verlet_update, dim=s.n_bodies,
+                      inputs=[state.body.pos, state.body.vel, s.body_accel, dt], device=s.model.device)
         return dt
 
     def after_reinit(self, state) -> None:

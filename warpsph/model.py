@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from .bodies import BodyGeometry, body_geometry, inside_polygon
 from .config import Scene
 from .initial import initial_fluid, tait_b
 from .kernels.eos import TaitEOS
@@ -20,6 +21,9 @@ _WALLS = {
 }
 _CORNERS = (("left", "floor"), ("right", "floor"))
 _UNBOUNDED = 1.0e30
+# Water within this many dx of a body (or inside it) is carved away; the lattice rows at dx/2
+# from a face aligned with the lattice stay.
+CARVE_MARGIN = 0.25
 
 
 @dataclass
@@ -43,6 +47,9 @@ class Model:
     grid_dims: tuple
     box_lo: np.ndarray  # particles outside [box_lo, box_hi] have crossed a wall
     box_hi: np.ndarray
+    bodies: BodyGeometry | None = None
+    # with a symmetry plane the domain holds half of each body: the whole body's force is (0, 2 F_y)
+    force_factor: tuple = (1.0, 1.0)
 
     @property
     def viscosity(self) -> bool:
@@ -72,6 +79,13 @@ def build_model(scene: Scene, device: str = "cpu") -> Model:
     eos.b = tait_b(fl.density, fl.sound_speed, fl.gamma)
 
     x, _p, rho, m = initial_fluid(scene, dx)
+    bodies = body_geometry(scene) if scene.bodies else None
+    if bodies is not None:  # carve = true: the water inside a body is removed
+        keep = np.ones(len(x), dtype=bool)
+        for spec, verts, pos in zip(scene.bodies, bodies.vertices, bodies.position0):
+            if spec.carve:
+                keep &= ~inside_polygon(x, verts + pos, margin=CARVE_MARGIN * dx)
+        x, rho, m = x[keep], rho[keep], m[keep]
 
     L = scene.tank.length
     walls = [w for w in ("left", "right", "floor") if w in scene.tank.walls]
@@ -91,4 +105,5 @@ def build_model(scene: Scene, device: str = "cpu") -> Model:
     return Model(scene=scene, device=device, dx=dx, h=h, radius=radius, smoothing=smoothing,
                  eos=eos, gravity=wp.vec2(0.0, -num.gravity), n_fluid=len(x), initial_x=x,
                  initial_rho=rho, mass=m, wall_names=walls, plane_point=points,
-                 plane_normal=normals, corners=corners, grid_dims=(nx, ny, 1), box_lo=lo, box_hi=hi)
+                 plane_normal=normals, corners=corners, grid_dims=(nx, ny, 1), box_lo=lo, box_hi=hi,
+                 bodies=bodies, force_factor=(0.0, 2.0) if scene.tank.symmetric else (1.0, 1.0))

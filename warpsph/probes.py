@@ -13,10 +13,10 @@ class ProbeSet:
     """Pressure points (optionally face-averaged), wave gauges, surge front and column height.
     Only the kinds a scene uses are launched."""
 
-    def __init__(self, model, specs):
+    def __init__(self, model, specs, sensor_names=()):
         self.model = model
         dev = model.device
-        self.names = [p.name for p in specs]
+        self.names = [p.name for p in specs] + list(sensor_names)
         self.units = {}
         points, self._pressure_slices = [], []
         self._gauges, self._extremes = [], []
@@ -41,6 +41,9 @@ class ProbeSet:
         self._gauge_out = wp.zeros(len(self._gauges), dtype=float, device=dev) if self._gauges else None
         self._extreme_out = wp.zeros(1, dtype=float, device=dev)
         self._shepard = probe_kernels.shepard_pressure_kernel(model.smoothing)
+        self.bodies = BodyMonitor(model) if model.bodies is not None else None
+        for name in sensor_names:
+            self.units[name] = "Pa"
 
     def __len__(self):
         return len(self.names)
@@ -49,9 +52,12 @@ class ProbeSet:
         """One sample of every probe for the current state (the neighbour set is rebuilt from it)."""
         m = self.model
         out = np.zeros(len(self.names))
-        if not self.names:
+        if not self.names and self.bodies is None:
             return out
-        solver.build_neighbours(state.x, state.v, state.rho)
+        solver.build_neighbours(state.x, state.v, state.rho, state.body)
+        if self.bodies is not None:
+            sensors = self.bodies.sample(solver, state)
+            out[len(self.names) - len(sensors):] = sensors
         if self._points is not None:
             wp.launch(self._shepard, dim=self._points.shape[0],
                       inputs=[solver.nb, self._points, m.h, m.radius, self._pressure_out, self._coverage_out],
@@ -94,3 +100,84 @@ def _sensor_points(p):
     if p.face_normal == "x":  # a sensor on a vertical wall: its face spans y
         return [(p.x, p.y + o, 0.0) for o in offsets]
     return [(p.x + o, p.y, 0.0) for o in offsets]
+
+
+class BodyMonitor:
+    """What is measured on the bodies, from the current state: sensor pressures, the pressure
+    profile along every face and its integral (the cross-check of the momentum-exchange force),
+    and the body kinematics."""
+
+    def __init__(self, model):
+        from .bodies import faces_of
+
+        self.model = model
+        geom = model.bodies
+        self.names = geom.names
+        dev = model.device
+        sensor_local, self.sensor_body = [], []
+        face_local, self.face_body, self.face_normal, self.face_ds, self.face_index, self.face_s = [], [], [], [], [], []
+        for k, (spec, verts) in enumerate(zip(model.scene.bodies, geom.vertices)):
+            p0, t, n, length = faces_of(verts)
+            for sensor in spec.sensors:
+                sensor_local.append(p0[sensor.face] + sensor.distance * t[sensor.face])
+                self.sensor_body.append(k)
+            spacing = model.dx / spec.face_samples
+            for f in range(len(verts)):
+                count = max(int(np.ceil(length[f] / spacing)), 1)
+                s = (np.arange(count) + 0.5) * (length[f] / count)
+                face_local.extend(p0[f] + s[:, None] * t[f])
+                self.face_body += [k] * count
+                self.face_normal.extend([n[f]] * count)
+                self.face_ds += [length[f] / count] * count
+                self.face_index += [f] * count
+                self.face_s.extend(s)
+        self.sensor_names = [s.name for spec in model.scene.bodies for s in spec.sensors]
+        self.sensor_local = np.array(sensor_local, dtype=np.float64).reshape(-1, 2)
+        self.face_local = np.array(face_local, dtype=np.float64).reshape(-1, 2)
+        self.face_normal = np.array(self.face_normal).reshape(-1, 2)
+        self.face_ds = np.array(self.face_ds)
+        self.face_body = np.array(self.face_body)
+        self.sensor_body = np.array(self.sensor_body, dtype=int)
+        self.face_index = np.array(self.face_index)
+        self.face_s = np.array(self.face_s)
+        n_points = len(self.sensor_local) + len(self.face_local)
+        self._points = wp.zeros(n_points, dtype=wp.vec3, device=dev)
+        self._pressure = wp.zeros(n_points, dtype=float, device=dev)
+        self._coverage = wp.zeros(n_points, dtype=float, device=dev)
+        self._shepard = probe_kernels.shepard_pressure_kernel(model.smoothing)
+        self.last = None
+
+    def sample(self, solver, state) -> np.ndarray:
+        """Sensor pressures for the current state (neighbour set already built from it); the body
+        record of the same instant is kept in self.last."""
+        m = self.model
+        pos = state.body.pos.numpy().astype(np.float64)
+        world = np.concatenate([self.sensor_local + pos[self.sensor_body], self.face_local + pos[self.face_body]])
+        pts = np.zeros((len(world), 3), dtype=np.float32)
+        pts[:, :2] = world
+        self._points.assign(pts)
+        wp.launch(self._shepard, dim=len(world), inputs=[solver.nb, self._points, m.h, m.radius, self._pressure,
+                                                           self._coverage], device=m.device)
+        p = self._pressure.numpy().astype(np.float64)
+        n_s = len(self.sensor_local)
+        face_p = p[n_s:]
+        face_world = world[n_s:]
+        # pressure integral F = -sum p n ds over the faces inside the domain (x >= 0 with a symmetry
+        # plane, then doubled for y like the momentum-exchange force)
+        inside = face_world[:, 0] >= 0.0 if m.scene.tank.symmetric else np.ones(len(face_p), dtype=bool)
+        dF = -(face_p * self.face_ds)[:, None] * self.face_normal
+        dF[~inside] = 0.0
+        f_pressure = np.zeros((len(self.names), 2))
+        np.add.at(f_pressure, self.face_body, dF)
+        if m.scene.tank.symmetric:
+            f_pressure[:, 0] = 0.0
+            f_pressure[:, 1] *= m.force_factor[1]
+        self.last = {
+            "position": pos,
+            "velocity": state.body.vel.numpy().astype(np.float64),
+            "acceleration": solver.body_accel.numpy().astype(np.float64),
+            "force": solver.body_force_total.numpy().astype(np.float64),
+            "force_pressure": f_pressure,
+            "face_pressure": face_p,
+        }
+        return p[:n_s]

@@ -102,6 +102,10 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
     names = sim.probes.names
     h5 = RunFile(out_dir / "run.h5", scene.to_json(), sim.model.n_fluid, names, sim.probes.units)
     csv = ProbeCsv(out_dir / "probes.csv", names)
+    monitor = sim.probes.bodies
+    if monitor is not None:
+        h5.add_bodies(monitor)
+    body_records = []
     (out_dir / "scene.json").write_text(json.dumps(scene.to_dict(), indent=2))
     times, values = [], []
     run_cfg = scene.run
@@ -110,9 +114,14 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
     def take_sample():
         times.append(st.time)
         values.append(sim.sample_probes())
+        if monitor is not None:
+            body_records.append(monitor.last)
 
     def flush():
         h5.append_probes(times, values)
+        if monitor is not None:
+            h5.append_bodies(times, body_records)
+            body_records.clear()
         csv.append(times, values)
         times.clear()
         values.clear()

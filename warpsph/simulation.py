@@ -26,7 +26,8 @@ class Simulation:
         integrator_cls = INTEGRATORS[scene.numerics.integrator]
         self.integrator = integrator_cls(self.solver)
         self.state = initial_state(self.model, integrator_cls.needs_history)
-        self.probes = ProbeSet(self.model, scene.probes)
+        sensors = [sensor.name for body in scene.bodies for sensor in body.sensors]
+        self.probes = ProbeSet(self.model, scene.probes, sensors)
         self.reinit_every = scene.numerics.reinit_every
         self.shepard_fallbacks = 0
         self.evaluations = 0
@@ -41,7 +42,7 @@ class Simulation:
         st.dt_prev = dt
         self.evaluations += self.integrator.evaluations_per_step
         if self.reinit_every and st.step % self.reinit_every == 0:
-            self.shepard_fallbacks = self.solver.reinit_density(st.x, st.v, st.rho)
+            self.shepard_fallbacks = self.solver.reinit_density(st.x, st.v, st.rho, st.body)
             self.integrator.after_reinit(st)
         return dt
 

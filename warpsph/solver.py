@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from .bodies import BodyState, device_faces
+from .kernels import bodies as body_kernels
 from .kernels import gather, ghosts, mls, rates, reduce
 from .kernels.neighbours import OWNER_FLUID, NeighbourSet
 from .model import Model
@@ -25,8 +27,18 @@ class Solver:
         self.n_fluid = n
         sm = model.smoothing
         self.has_walls = len(model.plane_point) > 0
-        self.rates_kernel = rates.continuity_momentum_kernel(sm, model.viscosity, body_coupling=False)
-        self.wall_ghost_kernel = ghosts.wall_ghost_kernel(model.scene.numerics.ghost_pressure == "hydrostatic")
+        self.has_bodies = model.bodies is not None
+        self.n_bodies = len(model.bodies.names) if self.has_bodies else 0
+        hydrostatic = model.scene.numerics.ghost_pressure == "hydrostatic"
+        self.rates_kernel = rates.continuity_momentum_kernel(sm, model.viscosity, body_coupling=self.has_bodies)
+        self.wall_ghost_kernel = ghosts.wall_ghost_kernel(hydrostatic)
+        if self.has_bodies:
+            self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic)
+            self.body_faces = device_faces(model.bodies, dev)
+            self.body_motion = wp.array(model.bodies.motion, dtype=int, device=dev)
+            self.body_mass = wp.array(model.bodies.mass, dtype=float, device=dev)
+            self.body_force_total = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
+            self.body_accel = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
         self.mls_kernel = mls.mls_density_kernel(sm)
 
         self.grid = wp.HashGrid(*model.grid_dims, device=dev)
@@ -40,7 +52,7 @@ class Solver:
         self.drho_dt = wp.zeros(n, dtype=float, device=dev)
         self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)
         self.mu_max = wp.zeros(n, dtype=float, device=dev)
-        self.body_force = wp.zeros(1, dtype=wp.vec2, device=dev)
+        self.body_force = wp.zeros(max(self.n_bodies, 1), dtype=wp.vec2, device=dev)
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
         self.rho_scratch = wp.zeros(n, dtype=float, device=dev)
         self.used_shepard = wp.zeros(n, dtype=int, device=dev)
@@ -54,6 +66,8 @@ class Solver:
         m = self.model
         layers = int(np.ceil(m.radius / m.dx)) + 1
         perimeter = 2 * (m.scene.tank.length + m.scene.tank.height)
+        if m.bodies is not None:
+            perimeter += sum(float(np.linalg.norm(np.roll(v, -1, 0) - v, axis=1).sum()) for v in m.bodies.vertices)
         return int(GHOST_GROWTH * (perimeter / m.dx * layers + 4 * layers * layers)) + 64
 
     def _allocate_neighbours(self, ghost_capacity: int):
@@ -73,26 +87,42 @@ class Solver:
         nb.owner = wp.array(owner, dtype=int, device=dev)
         self.nb = nb
 
-    def build_neighbours(self, x: wp.array, v: wp.array, rho: wp.array) -> None:
-        """Copy the fluid into the neighbour set, add the ghosts, rebuild the HashGrid."""
+    def build_neighbours(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None) -> None:
+        """Copy the fluid into the neighbour set, add the ghosts (bodies first, then walls, which
+        also image the body ghosts), rebuild the HashGrid."""
         m = self.model
         wp.launch(gather.gather_fluid, dim=self.n_fluid, inputs=[x, v, rho, m.eos, self.nb], device=m.device)
-        self.n_ghost = self._mirror_walls() if self.has_walls else 0
+        while True:
+            n_body = self._mirror_bodies(body) if self.has_bodies else 0
+            n_wall = self._mirror_walls(n_body) if self.has_walls else 0
+            if n_body + n_wall <= self.ghost_capacity:
+                break
+            self._grow_neighbours(int((n_body + n_wall) * GHOST_GROWTH))
+        self.n_body_ghost = n_body
+        self.n_ghost = n_body + n_wall
         total = self.n_fluid + self.n_ghost
         self.grid.build(points=self.nb.x[:total], radius=m.radius)
 
-    def _mirror_walls(self) -> int:
+    def _mirror_bodies(self, body: BodyState) -> int:
         m = self.model
-        while True:
-            self.ghost_counter.zero_()
-            wp.launch(self.wall_ghost_kernel, dim=self.n_fluid,
-                      inputs=[self.nb, self.n_fluid, self.plane_point, self.plane_normal,
-                              self.corner_first, self.corner_second, m.radius, m.eos, m.gravity,
-                              self.ghost_counter, self.ghost_capacity], device=m.device)
-            count = int(self.ghost_counter.numpy()[0])
-            if count <= self.ghost_capacity:
-                return count
-            self._grow_neighbours(int(count * GHOST_GROWTH))
+        self.ghost_counter.zero_()
+        wp.launch(self.body_ghost_kernel, dim=self.n_fluid,
+                  inputs=[self.nb, self.body_faces, body.pos, body.vel, m.radius, m.eos, m.gravity,
+                          self.n_fluid, self.ghost_counter, self.ghost_capacity], device=m.device)
+        return int(self.ghost_counter.numpy()[0])
+
+    def _mirror_walls(self, n_body: int) -> int:
+        m = self.model
+        room = self.ghost_capacity - n_body
+        if room < 0:
+            return 0
+        sources = self.n_fluid + n_body
+        self.ghost_counter.zero_()
+        wp.launch(self.wall_ghost_kernel, dim=sources,
+                  inputs=[self.nb, sources, self.plane_point, self.plane_normal,
+                          self.corner_first, self.corner_second, m.radius, m.eos, m.gravity,
+                          self.ghost_counter, room], device=m.device)
+        return int(self.ghost_counter.numpy()[0])
 
     def _grow_neighbours(self, ghost_capacity: int):
         old = self.nb
@@ -103,14 +133,21 @@ class Solver:
             wp.copy(getattr(self.nb, name), getattr(old, name), count=n)
 
     # -- rates ----------------------------------------------------------------------------------
-    def eval_rates(self, x: wp.array, v: wp.array, rho: wp.array) -> None:
-        """drho/dt (eq. 8) and du/dt (eq. 11-13) of the given fluid state into self.drho_dt, self.accel."""
+    def eval_rates(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None) -> None:
+        """drho/dt (eq. 8) and du/dt (eq. 11-13) of the given fluid state into self.drho_dt,
+        self.accel; with bodies, the fluid force on each body and its acceleration too."""
         m = self.model
         num = m.scene.numerics
-        self.build_neighbours(x, v, rho)
+        self.build_neighbours(x, v, rho, body)
+        if self.has_bodies:
+            self.body_force.zero_()
         wp.launch(self.rates_kernel, dim=self.n_fluid,
                   inputs=[self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, m.gravity,
                           self.drho_dt, self.accel, self.mu_max, self.body_force], device=m.device)
+        if self.has_bodies:
+            wp.launch(body_kernels.body_acceleration, dim=self.n_bodies,
+                      inputs=[self.body_motion, self.body_mass, self.body_force, m.gravity, wp.vec2(*m.force_factor),
+                              self.body_force_total, self.body_accel], device=m.device)
 
     def time_step(self, rho: wp.array) -> float:
         """Adaptive dt from the rates of the last evaluation (CFL x min of force and acoustic limits)."""
@@ -122,10 +159,10 @@ class Solver:
         return min(dt, m.scene.numerics.dt_max)
 
     # -- density re-initialisation (eq. 14) ---------------------------------------------------------
-    def reinit_density(self, x: wp.array, v: wp.array, rho: wp.array) -> int:
+    def reinit_density(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None) -> int:
         """MLS density re-initialisation in place; returns how many particles fell back to Shepard."""
         m = self.model
-        self.build_neighbours(x, v, rho)
+        self.build_neighbours(x, v, rho, body)
         wp.launch(self.mls_kernel, dim=self.n_fluid,
                   inputs=[self.nb, m.h, m.radius, self.rho_scratch, self.used_shepard], device=m.device)
         wp.copy(rho, self.rho_scratch)

@@ -19,6 +19,7 @@ class State:
     step: int = 0
     dt_prev: float = 0.0
     history: dict = field(default_factory=dict)  # integrator bookkeeping (e.g. pending Euler step)
+    body: object = None  # BodyState (position, velocity of each body) or None
 
     def numpy(self) -> dict:
         out = {"x": self.x.numpy(), "v": self.v.numpy(), "rho": self.rho.numpy()}
@@ -34,6 +35,10 @@ def initial_state(model, with_history: bool) -> State:
     v = wp.zeros(model.n_fluid, dtype=wp.vec2, device=dev)
     rho = wp.array(model.initial_rho.astype(np.float32), dtype=float, device=dev)
     state = State(x=x, v=v, rho=rho)
+    if model.bodies is not None:
+        from .bodies import BodyState
+
+        state.body = BodyState(model.bodies, dev)
     if with_history:
         state.v_prev = wp.clone(v)
         state.rho_prev = wp.clone(rho)

@@ -38,6 +38,53 @@ class RunFile:
         ds.attrs["units"] = units
         return ds
 
+    BODY_SERIES = {"position": "m", "velocity": "m/s", "acceleration": "m/s^2", "force": "N/m",
+                   "force_pressure": "N/m"}
+
+    def add_bodies(self, monitor) -> None:
+        """`/body/<name>/{time, position, velocity, acceleration, force, force_pressure}` ((n, 2),
+        x and y; force is the fluid force per unit length from the momentum exchange with the
+        body's ghosts, force_pressure the integral of the face pressure) and `face_pressure`
+        (n, points) with the points' `face_index`, `face_s` (distance from the face's first vertex)
+        and `face_local` (body frame) beside it."""
+        self.body_names = list(monitor.names)
+        grp = self.file.create_group("body")
+        for k, name in enumerate(self.body_names):
+            g = grp.create_group(name)
+            self._series(g, "time", "s")
+            for key, units in self.BODY_SERIES.items():
+                ds = g.create_dataset(key, shape=(0, 2), maxshape=(None, 2), dtype="f8", chunks=(1024, 2))
+                ds.attrs["units"] = units
+            mine = monitor.face_body == k
+            npts = int(mine.sum())
+            ds = g.create_dataset("face_pressure", shape=(0, npts), maxshape=(None, npts), dtype="f4",
+                                  chunks=(max(1, min(256, 65536 // max(npts, 1))), npts), compression="gzip")
+            ds.attrs["units"] = "Pa"
+            g["face_index"] = monitor.face_index[mine]
+            g["face_s"] = monitor.face_s[mine]
+            g["face_local"] = monitor.face_local[mine]
+            g.attrs["mass_per_length"] = float(self._scene_body(name)["mass"])
+        self._body_mask = [monitor.face_body == k for k in range(len(self.body_names))]
+
+    def _scene_body(self, name):
+        return next(b for b in json.loads(self.file.attrs["scene"])["bodies"] if b["name"] == name)
+
+    def append_bodies(self, times, records) -> None:
+        if not records:
+            return
+        for k, name in enumerate(self.body_names):
+            g = self.file["body"][name]
+            n0 = g["time"].shape[0]
+            g["time"].resize((n0 + len(times),))
+            g["time"][n0:] = times
+            for key in self.BODY_SERIES:
+                ds = g[key]
+                ds.resize((n0 + len(times), 2))
+                ds[n0:] = np.array([r[key][k] for r in records])
+            ds = g["face_pressure"]
+            ds.resize((n0 + len(times), ds.shape[1]))
+            ds[n0:] = np.array([r["face_pressure"][self._body_mask[k]] for r in records])
+
     def append_probes(self, times, values) -> None:
         times = np.asarray(times, dtype=np.float64)
         if times.size == 0:
@@ -65,5 +112,10 @@ def read_probes(path: str | Path) -> dict:
     with h5py.File(path, "r") as f:
         probes = {name: f["probes"][name][()] for name in f["probes"]}
         attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        bodies = {}
+        for name in f.get("body", {}):
+            g = f["body"][name]
+            bodies[name] = {key: g[key][()] for key in g}
+            bodies[name].update({k: v for k, v in g.attrs.items()})
     attrs["scene"] = json.loads(attrs["scene"])
-    return {"probes": probes, "attrs": attrs}
+    return {"probes": probes, "attrs": attrs, "bodies": bodies}

@@ -1,0 +1,150 @@
+"""Rigid bodies: ghost particles about convex polygon faces, and the body's equation of motion.
+
+Ghosts (paper section 2.6, extended to moving convex bodies). A fluid particle a within the
+support radius of face f is mirrored about the face's line, x_g = x_a - 2 d n. At a vertex whose
+interior angle is 90 degrees or more (a wedge's apex) the two faces share the body's inside along
+the angle's bisector: the ghost of face f is kept only if it is deeper below the neighbouring face
+than below f. Each interior point near such a vertex is then the image of exactly one exterior
+point, so the ghosts fill the body once, without the double counting of plain face mirrors. At
+an acute vertex (a wedge's chine, 15 degrees) the neighbour's share would be a sliver, thinner
+than the kernel, whose sources (water above the deck) are usually absent: there face f mirrors
+over its full depth. A ghost that falls outside the body (a body thinner than the kernel) is
+dropped: beyond the body there is air, or water that sees the body's other face.
+The ghost velocity reverses the normal velocity relative to the moving face:
+u_g = u_a - 2((u_a - u_w) . n) n.
+"""
+import warp as wp
+
+from .eos import TaitEOS, tait_density
+from .ghosts import emit_ghost, reflect_velocity
+from .neighbours import NeighbourSet, planar
+
+BISECTOR_TOLERANCE = wp.constant(1.0e-5)  # m
+MOTION_FIXED = wp.constant(0)
+MOTION_PRESCRIBED = wp.constant(1)
+MOTION_FREE_DROP = wp.constant(2)
+
+
+@wp.struct
+class BodyFaces:
+    p0: wp.array(dtype=wp.vec2)  # first vertex of each face, body frame
+    tangent: wp.array(dtype=wp.vec2)  # unit vector from p0 to p1
+    normal: wp.array(dtype=wp.vec2)  # outward unit normal (into the fluid)
+    length: wp.array(dtype=float)
+    body: wp.array(dtype=int)  # owning body
+    first_face: wp.array(dtype=int)  # per body: index of its first face
+    face_count: wp.array(dtype=int)  # per body
+    share_prev: wp.array(dtype=int)  # the face before f if they share an obtuse vertex, else -1
+    share_next: wp.array(dtype=int)  # the face after f, likewise
+
+
+_CACHE = {}
+
+
+def body_ghost_kernel(hydrostatic: bool):
+    if hydrostatic in _CACHE:
+        return _CACHE[hydrostatic]
+
+    @wp.kernel(module="unique")
+    def mirror_fluid_about_bodies(
+        nb: NeighbourSet,
+        faces: BodyFaces,
+        body_pos: wp.array(dtype=wp.vec2),
+        body_vel: wp.array(dtype=wp.vec2),
+        radius: float,
+        eos: TaitEOS,
+        gravity: wp.vec2,
+        first_slot: int,
+        counter: wp.array(dtype=int),
+        capacity: int,
+    ):
+        a = wp.tid()
+        xa = planar(nb.x[a])
+        for f in range(faces.p0.shape[0]):
+            k = faces.body[f]
+            origin = body_pos[k]
+            n = faces.normal[f]
+            rel = xa - (origin + faces.p0[f])
+            d = wp.dot(rel, n)
+            if d > 0.0 and d < radius:
+                s = wp.dot(rel, faces.tangent[f])
+                if s > -radius and s < faces.length[f] + radius:
+                    xg = xa - 2.0 * d * n
+                    # beyond the bisector of an obtuse vertex the ghost belongs to the neighbour
+                    own = int(1)
+                    # two mirror-image sources land on the bisector itself; a tolerance above
+                    # float32 round-off gives such a ghost to the earlier face only
+                    j = faces.share_prev[f]
+                    if j >= 0:
+                        if wp.dot(xg - (origin + faces.p0[j]), faces.normal[j]) > -d - BISECTOR_TOLERANCE:
+                            own = 0
+                    j = faces.share_next[f]
+                    if j >= 0:
+                        if wp.dot(xg - (origin + faces.p0[j]), faces.normal[j]) > -d + BISECTOR_TOLERANCE:
+                            own = 0
+                    start = faces.first_face[k]
+                    for j2 in range(start, start + faces.face_count[k]):
+                        if wp.dot(xg - (origin + faces.p0[j2]), faces.normal[j2]) >= 0.0:
+                            own = 0
+                    if own == 1:
+                        p_a = nb.p[a]
+                        rho_g = float(nb.rho[a])
+                        p_g = float(p_a)
+                        if wp.static(hydrostatic):
+                            p_g = p_a + eos.rho0 * wp.dot(gravity, xg - xa)
+                            rho_g = tait_density(eos, p_g)
+                        vg = reflect_velocity(nb.v[a], body_vel[k], n)
+                        emit_ghost(nb, counter, first_slot, capacity, xg, vg, rho_g, p_g, nb.m[a], k)
+
+    _CACHE[hydrostatic] = mirror_fluid_about_bodies
+    return mirror_fluid_about_bodies
+
+
+@wp.kernel
+def body_acceleration(
+    motion: wp.array(dtype=int),
+    mass: wp.array(dtype=float),
+    fluid_force: wp.array(dtype=wp.vec2),
+    gravity: wp.vec2,
+    force_factor: wp.vec2,
+    force: wp.array(dtype=wp.vec2),
+    accel: wp.array(dtype=wp.vec2),
+):
+    """Acceleration of each body from the fluid force (momentum exchange with its ghosts).
+    free_drop is vertical (1 DOF): a_y = F_y / m + g_y. With a symmetry plane the domain holds
+    half the body's wetted surface: the whole body's force is force_factor = (0, 2) times it."""
+    k = wp.tid()
+    f = wp.cw_mul(fluid_force[k], force_factor)
+    force[k] = f
+    if motion[k] == MOTION_FREE_DROP:
+        accel[k] = wp.vec2(0.0, f[1] / mass[k] + gravity[1])
+    else:
+        accel[k] = wp.vec2(0.0, 0.0)
+
+
+@wp.kernel
+def body_euler_update(
+    pos0: wp.array(dtype=wp.vec2),
+    vel0: wp.array(dtype=wp.vec2),
+    vel_for_pos: wp.array(dtype=wp.vec2),
+    accel: wp.array(dtype=wp.vec2),
+    dt: float,
+    pos: wp.array(dtype=wp.vec2),
+    vel: wp.array(dtype=wp.vec2),
+):
+    """Body stage of the predictor-corrector, as for the fluid (fixed and prescribed bodies have
+    zero acceleration, so they keep their velocity)."""
+    k = wp.tid()
+    p = pos0[k] + dt * vel_for_pos[k]
+    v = vel0[k] + dt * accel[k]
+    pos[k] = p
+    vel[k] = v
+
+
+@wp.kernel
+def body_verlet_update(pos: wp.array(dtype=wp.vec2), vel: wp.array(dtype=wp.vec2),
+                       accel: wp.array(dtype=wp.vec2), dt: float):
+    k = wp.tid()
+    v = vel[k]
+    pos[k] = pos[k] + dt * v + (0.5 * dt * dt) * accel[k]
+    vel[k] = v + dt * accel[k]
