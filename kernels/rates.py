@@ -5,9 +5,19 @@
     Pi_ab     = (-alpha c_ab mu_ab + beta mu_ab^2) / rho_ab   if u_ab . r_ab < 0       (eq. 12)
     mu_ab     = h u_ab . r_ab / (r_ab^2 + eps h^2)                                      (eq. 13)
 
+Optional density diffusion (delta-SPH; Molteni & Colagrossi 2009, with the hydrostatic
+correction of Fourtakas et al. 2019), added to eq. 8 when numerics.delta > 0:
+
+    drho_a/dt += 2 delta h c0 sum_b V_b psi_ab (r_ab . grad_a W_ab) / (r_ab^2 + eps h^2)
+    psi_ab     = (rho_a - rho_b) - rho0 (g . r_ab) / c0^2
+
+The term is a Brookshaw Laplacian of the density minus its hydrostatic part, so a still tank is
+left alone while the layered, high-frequency pressure noise that an impact leaves next to a wall
+(a compressed first layer over a second layer in tension) is smoothed. It is not in the paper.
+
 The sum runs over fluid and ghost neighbours. The kernel is specialised at compile time on the
-smoothing function, on whether the scene has viscosity (alpha or beta > 0) and on whether it has
-bodies, so a scene pays only for the terms it uses.
+smoothing function, on whether the scene has viscosity (alpha or beta > 0), density diffusion
+(delta > 0) and bodies, so a scene pays only for the terms it uses.
 """
 import warp as wp
 
@@ -17,8 +27,8 @@ from .neighbours import NeighbourSet, planar
 _CACHE = {}
 
 
-def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool):
-    key = (smoothing.name, viscosity, body_coupling)
+def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, diffusion: bool = False):
+    key = (smoothing.name, viscosity, body_coupling, diffusion)
     if key in _CACHE:
         return _CACHE[key]
     dw = smoothing.dw
@@ -32,6 +42,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool):
         alpha: float,
         beta: float,
         eps: float,
+        delta: float,
         gravity: wp.vec2,
         drho_dt: wp.array(dtype=float),
         accel: wp.array(dtype=wp.vec2),
@@ -48,6 +59,8 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool):
         eps_h2 = eps * h * h
 
         drho = float(0.0)
+        diffusion_sum = float(0.0)
+        hydrostatic_drho = eos.rho0 / (eos.c0 * eos.c0)
         acc = wp.vec2(0.0, 0.0)
         mu_abs_max = float(0.0)
         b = int(0)
@@ -62,6 +75,9 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool):
                 rho_b = nb.rho[b]
                 u_ab = va - nb.v[b]
                 drho += m_b * wp.dot(u_ab, grad_w)
+                if wp.static(diffusion):
+                    psi = (rho_a - rho_b) - hydrostatic_drho * wp.dot(gravity, r_ab)
+                    diffusion_sum += (m_b / rho_b) * psi * wp.dot(r_ab, grad_w) / (r2 + eps_h2)
                 ur = wp.dot(u_ab, r_ab)
                 mu = h * ur / (r2 + eps_h2)
                 mu_abs_max = wp.max(mu_abs_max, wp.abs(mu))
@@ -77,6 +93,8 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool):
                     if k >= 0:
                         # Newton's third law: the body gets the opposite of what its ghost gives a.
                         wp.atomic_sub(body_force, k, nb.m[a] * acc_ab)
+        if wp.static(diffusion):
+            drho += 2.0 * delta * h * eos.c0 * diffusion_sum
         drho_dt[a] = drho
         accel[a] = acc + gravity
         mu_max[a] = mu_abs_max

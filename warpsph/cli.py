@@ -116,6 +116,7 @@ def validate(name: str = typer.Argument(..., help="a validated scene: " + ", ".j
              rerun: bool = typer.Option(False, "--rerun", help="run again even if DIR/run.h5 exists"),
              plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNGs (needs matplotlib)")):
     """Run a scene (or read an existing --out run) and compare it with its reference data."""
+    from rich.markup import escape
     from rich.table import Table
 
     from .io.hdf5 import read_probes
@@ -150,7 +151,7 @@ def validate(name: str = typer.Argument(..., help="a validated scene: " + ", ".j
     for col in ("metric", "reference", "simulated", "error", "check"):
         table.add_column(col)
     for row in rows:
-        table.add_row(*row)
+        table.add_row(*[escape(str(cell)) for cell in row])
     Console().print(table)
     console.print(f"metrics: {out / 'metrics.json'}")
 

@@ -30,7 +30,8 @@ class Solver:
         self.has_bodies = model.bodies is not None
         self.n_bodies = len(model.bodies.names) if self.has_bodies else 0
         hydrostatic = model.scene.numerics.ghost_pressure == "hydrostatic"
-        self.rates_kernel = rates.continuity_momentum_kernel(sm, model.viscosity, body_coupling=self.has_bodies)
+        self.rates_kernel = rates.continuity_momentum_kernel(sm, model.viscosity, body_coupling=self.has_bodies,
+                                                             diffusion=model.scene.numerics.delta > 0.0)
         self.wall_ghost_kernel = ghosts.wall_ghost_kernel(hydrostatic)
         if self.has_bodies:
             self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic)
@@ -142,7 +143,7 @@ class Solver:
         if self.has_bodies:
             self.body_force.zero_()
         wp.launch(self.rates_kernel, dim=self.n_fluid,
-                  inputs=[self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, m.gravity,
+                  inputs=[self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
                           self.drho_dt, self.accel, self.mu_max, self.body_force], device=m.device)
         if self.has_bodies:
             wp.launch(body_kernels.body_acceleration, dim=self.n_bodies,

@@ -8,6 +8,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from .io.hdf5 import read_probes
 
 
@@ -76,9 +78,116 @@ def validate_dambreak_square(data: dict, run_dir: Path, plots: bool) -> tuple[di
     return metrics, rows
 
 
+PAPER_P2_PEAK_KPA = 38.0  # Veen & Gourlay Fig. 6b: SPH and Whelan (2004) both ~38 kPa at P2 (15 deg)
+ACCEL_FILTER_S = 1.0e-3  # acceleration averaged over 1 ms before peak-picking (acoustic ringing)
+
+
+def _moving_average(t, v, width):
+    """Centred moving average over a time window (the series is sampled every step, unevenly)."""
+    csum = np.concatenate([[0.0], np.cumsum((v[1:] + v[:-1]) * 0.5 * np.diff(t))])
+    lo = np.interp(t - 0.5 * width, t, csum)
+    hi = np.interp(t + 0.5 * width, t, csum)
+    span = np.clip(np.minimum(t + 0.5 * width, t[-1]) - np.maximum(t - 0.5 * width, t[0]), 1e-12, None)
+    return (hi - lo) / span
+
+
+def _impact(body: dict, depth: float):
+    """First time the apex (the body origin) reaches the undisturbed surface, and the speed then."""
+    t, y, vy = body["time"], body["position"][:, 1], body["velocity"][:, 1]
+    below = np.flatnonzero(y <= depth)
+    if below.size == 0:
+        raise ValueError("the wedge never reached the water surface in this run")
+    i = below[0]
+    if i == 0:
+        return float(t[0]), float(-vy[0])
+    f = (y[i - 1] - depth) / (y[i - 1] - y[i])
+    return float(t[i - 1] + f * (t[i] - t[i - 1])), float(-(vy[i - 1] + f * (vy[i] - vy[i - 1])))
+
+
+def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
+    from .validation.wedge import constant_speed_metrics, free_drop_metrics, plot_constant_speed, plot_free_drop
+
+    scene, probes = data["attrs"]["scene"], data["probes"]
+    spec = scene["bodies"][0]
+    body = data["bodies"][spec["name"]]
+    rho, g, depth = scene["fluid"]["density"], scene["numerics"]["gravity"], scene["fluid"]["depth"]
+    beta, beam = spec["deadrise"], spec["beam"]
+    t_imp, v_imp = _impact(body, depth)
+    t = body["time"]
+    rows = [("impact time [s] / speed [m/s]", "-", f"{t_imp:.4f} / {v_imp:.3f}", "-", "-")]
+    metrics = {"t_impact": t_imp, "impact_speed": v_imp, "motion": spec["motion"]}
+    after = (t >= t_imp) & (t <= t_imp + 0.03)
+    f_mx, f_p = body["force"][after, 1], body["force_pressure"][after, 1]
+    metrics["force_momentum_exchange_mean"] = float(f_mx.mean())
+    metrics["force_pressure_integral_mean"] = float(f_p.mean())
+    metrics["force_pressure_over_momentum"] = float(f_p.mean() / f_mx.mean()) if f_mx.mean() else None
+    rows.append(("mean force 0-30 ms after impact: momentum exchange / pressure integral [N/m]", "-",
+                 f"{f_mx.mean():.0f} / {f_p.mean():.0f}", f"ratio {metrics['force_pressure_over_momentum']:.2f}", "-"))
+    if spec["motion"] == "free_drop":
+        a = _moving_average(t, body["acceleration"][:, 1], ACCEL_FILTER_S)
+        fd = free_drop_metrics(t, a, beta, spec["mass"], v_imp, beam, rho, g, t_imp, acceleration_positive_down=False)
+        raw = free_drop_metrics(t, body["acceleration"][:, 1], beta, spec["mass"], v_imp, beam, rho, g, t_imp,
+                                acceleration_positive_down=False)
+        fd["acceleration_filter_s"] = ACCEL_FILTER_S
+        fd["peak_deceleration_sim_unfiltered"] = raw["peak_deceleration_sim"]
+        metrics["free_drop"] = fd
+        ok_a = abs(fd["peak_deceleration_rel_error"]) <= 0.2
+        ok_t = abs(fd["t_peak_rel_error"]) <= 0.2
+        rows.append(("peak deceleration [m/s^2] (1 ms average) vs momentum theory", f"{fd['peak_deceleration_theory']:.2f}",
+                     f"{fd['peak_deceleration_sim']:.2f}", f"{fd['peak_deceleration_rel_error']:+.3f} (rel)",
+                     "pass" if ok_a else "FAIL"))
+        rows.append(("time of peak after impact [s]", f"{fd['t_peak_theory']:.4f}", f"{fd['t_peak_sim']:.4f}",
+                     f"{fd['t_peak_rel_error']:+.3f} (rel)", "pass" if ok_t else "FAIL"))
+        rows.append(("peak deceleration unfiltered [m/s^2]", "-", f"{raw['peak_deceleration_sim']:.2f}", "-", "-"))
+        sensors = {}
+        for s in spec["sensors"]:
+            peak = float(np.nanmax(probes[s["name"]])) / 1e3
+            sensors[s["name"]] = {"distance": s["distance"], "peak_kPa": peak}
+            ref = f"{PAPER_P2_PEAK_KPA:.0f}" if s["name"] == "P2" and abs(beta - 15) < 1e-9 else "-"
+            rows.append((f"sensor {s['name']} ({s['distance']} m from the apex): peak [kPa]", ref, f"{peak:.1f}",
+                         "-" if ref == "-" else f"{peak / PAPER_P2_PEAK_KPA - 1:+.2f} (rel)", "-"))
+        metrics["sensors"] = sensors
+        metrics["pass"] = bool(ok_a and ok_t)
+        if plots:
+            plot_free_drop(run_dir / "free_drop.png", t, body["acceleration"][:, 1], beta, spec["mass"], v_imp, beam,
+                           rho, g, t_imp, acceleration_positive_down=False)
+    else:
+        V = -spec["velocity"][1]
+        face0 = body["face_index"] == 0
+        series = {f"face_s{s:.3f}": (float(s), body["face_pressure"][:, face0][:, k])
+                  for k, s in enumerate(body["face_s"][face0])}
+        cs = constant_speed_metrics(t, body["force"][:, 1], series, beta, V, rho, t_imp, beam=beam)
+        # where along the face the peak sits, against Wagner's spray root s = c / cos(beta)
+        from .theory.wedge import wagner_constant_speed
+
+        k = int(np.argmax(body["face_pressure"][:, face0].max(axis=0)))
+        t_peak = cs["sensors"][list(series)[k]]["t_peak_after_impact"]
+        s_root = float(wagner_constant_speed(beta, V, t_peak, rho).s_peak)
+        cs["peak_position_s"] = float(body["face_s"][face0][k])
+        cs["peak_position_Wagner_s"] = s_root
+        metrics["constant_speed"] = cs
+        ok_cp = abs(cs["Cp_ratio_to_Wagner"] - 1) <= 0.2
+        rows.append(("peak Cp on face 0 vs Wagner", f"{cs['Cp_max_Wagner']:.2f}", f"{cs['Cp_max_observed']:.2f}",
+                     f"{cs['Cp_ratio_to_Wagner'] - 1:+.3f} (rel)", "pass" if ok_cp else "FAIL"))
+        rows.append(("its position s [m] (at its time) vs Wagner's spray root", f"{s_root:.3f}",
+                     f"{cs['peak_position_s']:.3f}", "-", "-"))
+        rows.append((f"F/(rho V^3 t) (c in 0.2-0.9 of B/2): von Karman {cs['force_coefficient_von_Karman']:.1f}, "
+                     f"Wagner {cs['force_coefficient_Wagner']:.1f}", "between", f"{cs['force_coefficient_measured']:.1f}",
+                     "-", "pass" if cs["between_von_karman_and_Wagner"] else "FAIL"))
+        metrics["pass"] = bool(ok_cp and cs["between_von_karman_and_Wagner"])
+        if plots:
+            plot_constant_speed(run_dir / "constant_speed.png", t, body["force"][:, 1], series, beta, V, rho, t_imp,
+                                beam=beam)
+    return metrics, rows
+
+
 VALIDATIONS = {
     "dambreak": validate_dambreak,
     "dambreak_square": validate_dambreak_square,
+    "wedge15": validate_wedge,
+    "wedge25": validate_wedge,
+    "wedge15_cv": validate_wedge,
+    "wedge25_cv": validate_wedge,
 }
 
 

@@ -16,7 +16,7 @@ def _eos(c0=20.0):
     return e
 
 
-def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2):
+def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0):
     radius = sm.support * h
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
     n = len(x)
@@ -24,8 +24,8 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     acc = wp.zeros(n, dtype=wp.vec2)
     mu = wp.zeros(n, dtype=float)
     bf = wp.zeros(1, dtype=wp.vec2)
-    wp.launch(continuity_momentum_kernel(sm, viscosity, False), dim=n,
-              inputs=[nb, _eos(), h, radius, alpha, beta, 0.01, wp.vec2(*gravity), drho, acc, mu, bf])
+    wp.launch(continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0), dim=n,
+              inputs=[nb, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), drho, acc, mu, bf])
     return drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
 
 
@@ -90,3 +90,25 @@ def test_pressure_gradient_drives_hydrostatic_balance():
     _, acc = _rates(sm, x, np.zeros((n, 2)), rho, rho * dx * dx, p, 1.33 * dx, gravity=(0.0, -g))
     inside = np.all((x > 0.1) & (x < 0.2), axis=1)
     assert np.abs(acc[inside]).max() < 0.01 * g
+
+
+def test_density_diffusion_leaves_hydrostatic_density_alone_and_smooths_a_layer():
+    """delta-SPH with the hydrostatic correction: zero for the hydrostatic density field
+    rho = rho0 (1 + g (H - y)/c0^2) inside, and it pulls an over-dense layer back."""
+    sm = SMOOTHING_FUNCTIONS["gaussian"]
+    dx, g, c0 = 0.01, 9.81, 20.0
+    x = lattice(0, 0.3, 0, 0.3, dx)
+    n = len(x)
+    rho = 1000.0 * (1 + g * (0.3 - x[:, 1]) / c0**2)
+    inside = np.all((x > 0.1) & (x < 0.2), axis=1)
+    d0, _ = _rates(sm, x, np.zeros((n, 2)), rho, rho * dx * dx, np.zeros(n), 1.33 * dx, viscosity=False,
+                   gravity=(0.0, -g))
+    d1, _ = _rates(sm, x, np.zeros((n, 2)), rho, rho * dx * dx, np.zeros(n), 1.33 * dx, viscosity=False,
+                   gravity=(0.0, -g), delta=0.1)
+    # (the field is linear in y, so the hydrostatic correction cancels it to round-off)
+    assert np.abs(d1[inside] - d0[inside]).max() < 1e-3 * 1000.0 * c0 / (1.33 * dx) * 1e-4
+    layer = np.abs(x[:, 1] - 0.155) < 0.5 * dx
+    bumped = rho + np.where(layer, 10.0, 0.0)
+    d2, _ = _rates(sm, x, np.zeros((n, 2)), bumped, rho * dx * dx, np.zeros(n), 1.33 * dx, viscosity=False,
+                   gravity=(0.0, -g), delta=0.1)
+    assert np.all(d2[layer & inside] < 0) and np.all(d2[inside & ~layer & (np.abs(x[:, 1] - 0.155) < 1.5 * dx)] > 0)

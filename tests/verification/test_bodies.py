@@ -1,0 +1,86 @@
+"""Short runs with bodies: buoyancy, force cross-check, moving sensors, half vs full domain."""
+import numpy as np
+import pytest
+
+from warpsph.config import load_scene_file, scene_from_dict
+from warpsph.scenes import scene_path
+from warpsph.simulation import Simulation
+from tests.conftest import tank_dict
+
+
+def _box_in_water(res=40.0):
+    d = tank_dict(numerics__resolution=res)
+    d["tank"]["length"] = 1.2
+    d["fluid"].update(width=1.2, depth=0.5)
+    d["bodies"] = [{"name": "box", "shape": "polygon", "vertices": [[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]],
+                    "position": [0.6, 0.5], "motion": "fixed", "carve": True}]
+    return Simulation(scene_from_dict(d))
+
+
+def test_fixed_body_feels_its_buoyancy_and_pressure_integral_agrees():
+    """A box held half in still water: the momentum-exchange force is rho g x submerged area within
+    2 %, and the integral of the face pressure agrees with it (steady case) within 3 %."""
+    sim = _box_in_water()
+    forces, fp = [], []
+    while sim.state.time < 0.8:
+        sim.advance()
+        if sim.state.step % 10 == 0 and sim.state.time > 0.3:
+            sim.sample_probes()
+            forces.append(sim.probes.bodies.last["force"][0].copy())
+            fp.append(sim.probes.bodies.last["force_pressure"][0].copy())
+    buoyancy = 1000.0 * 9.81 * 0.3 * 0.15
+    f = np.mean(forces, axis=0)
+    p = np.mean(fp, axis=0)
+    assert abs(f[1] / buoyancy - 1) < 0.02, f
+    assert abs(f[0]) < 0.01 * buoyancy
+    assert abs(p[1] / f[1] - 1) < 0.03, (p, f)
+    assert sim.check_health()["wall_reflections"] == 0
+
+
+def test_sensors_move_with_the_body():
+    d = tank_dict(numerics__resolution=20.0)
+    d["tank"]["height"] = 1.0
+    d["bodies"] = [{"name": "w", "shape": "wedge", "beam": 0.3, "deadrise": 20.0, "side_height": 0.1,
+                    "position": [0.5, 0.62], "motion": "prescribed", "velocity": [0.0, -1.0],
+                    "sensors": [{"name": "S1", "face": 0, "distance": 0.05}]}]
+    sim = Simulation(scene_from_dict(d))
+    mon = sim.probes.bodies
+    local = mon.sensor_local[0]
+    expected_local = 0.05 * np.array([np.cos(np.radians(20)), np.sin(np.radians(20))])
+    np.testing.assert_allclose(local, expected_local, atol=1e-12)
+    samples = []
+    while sim.state.time < 0.2:
+        sim.advance()
+        if sim.state.step % 5 == 0:
+            value = sim.sample_probes()[0]
+            samples.append((sim.state.time, mon.last["position"][0].copy(), value))
+    t0, pos0, p0 = samples[0]
+    t1, pos1, p1 = samples[-1]
+    # the body (and with it the sensor) moved down at 1 m/s
+    assert pos1[1] - pos0[1] == pytest.approx(-(t1 - t0), rel=1e-3)
+    assert p0 == 0.0  # in the air before contact
+    assert p1 > 1000.0  # submerged by then: the water pushes on it
+
+
+@pytest.mark.parametrize("name", ["wedge15"])
+def test_half_and_full_domain_agree_on_the_slamming_force(name):
+    """Symmetry plane: the half domain reproduces the full tank's force on the wedge (coarse)."""
+    peaks = {}
+    for half in (1, 0):
+        scene = load_scene_file(scene_path(name), ["numerics.resolution=40", f"parameters.half={half}",
+                                                   "parameters.after_impact=0.02"])
+        sim = Simulation(scene)
+        t_imp = None
+        forces = []
+        while sim.state.time < scene.run.t_end:
+            sim.advance()
+            if sim.state.step % 2 == 0:
+                sim.sample_probes()
+                rec = sim.probes.bodies.last
+                forces.append((sim.state.time, rec["force"][0, 1], rec["force"][0, 0]))
+        f = np.array(forces)
+        window = f[:, 0] > scene.run.t_end - 0.02
+        peaks[half] = (f[window, 1].mean(), np.abs(f[window, 2]).max())
+    assert peaks[1][0] > 500.0
+    assert abs(peaks[0][0] / peaks[1][0] - 1) < 0.05, peaks
+    assert peaks[0][1] < 0.05 * peaks[0][0]  # the full domain is symmetric too: no side force

@@ -1,0 +1,97 @@
+"""Convergence study: a validated scene at several resolutions, metrics beside wall time and speed.
+
+    python tools/convergence.py dambreak --resolution 20 --resolution 40 --resolution 80
+    python tools/convergence.py wedge15 wedge25 --resolution 50 --resolution 100 --resolution 150
+    python tools/convergence.py dambreak --resolution 20 --set numerics.smoothing=wendland --set numerics.h_over_dx=2
+
+Each run's files stay in --work (default tools/results/runs/<scene>_r<res>); the table goes to
+tools/results/convergence_<scenes>.csv and .md. A run already complete in --work is re-used.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+from warpsph.config import load_scene_file
+from warpsph.io.hdf5 import read_probes
+from warpsph.runner import run
+from warpsph.scenes import scene_path
+from warpsph.validate import validate_run
+
+RESULTS = Path(__file__).parent / "results"
+
+
+def headline(name: str, metrics: dict) -> dict:
+    """The few numbers per scene that the issues judge by."""
+    if name == "dambreak":
+        out = {f"first_impact_tstar_err_vs_buchner": metrics["first_impact_tstar"]["buchner2002"]["error"],
+               "first_peak_Pstar": metrics["first_peak_Pstar"]["buchner2002"]["simulated"],
+               "first_peak_rel_err": metrics["first_peak_Pstar"]["buchner2002"]["error"],
+               "plateau_Pstar": metrics["plateau_mean_Pstar"]["buchner2002"]["simulated"],
+               "plateau_rel_err": metrics["plateau_mean_Pstar"]["buchner2002"]["error"]}
+        return out
+    if name == "dambreak_square":
+        f = metrics["front"]["primary"]
+        return {"front_rms_unshifted": f["rms_rel_Z_unshifted"], "front_best_shift_T": f["best_shift_T"],
+                "front_rms_shifted": f["rms_rel_Z_shifted"],
+                "residual_rms": metrics["residual_height"]["rms_H_unshifted"]}
+    if "free_drop" in metrics:
+        fd = metrics["free_drop"]
+        out = {"peak_decel_sim": fd["peak_deceleration_sim"], "peak_decel_theory": fd["peak_deceleration_theory"],
+               "peak_decel_rel_err": fd["peak_deceleration_rel_error"], "t_peak_rel_err": fd["t_peak_rel_error"]}
+        out.update({f"{k}_peak_kPa": v["peak_kPa"] for k, v in metrics["sensors"].items()})
+        out["force_pressure_over_momentum"] = metrics["force_pressure_over_momentum"]
+        return out
+    cs = metrics["constant_speed"]
+    return {"Cp_max": cs["Cp_max_observed"], "Cp_ratio_to_Wagner": cs["Cp_ratio_to_Wagner"],
+            "F_coefficient": cs["force_coefficient_measured"], "between_vK_and_Wagner": cs["between_von_karman_and_Wagner"],
+            "force_pressure_over_momentum": metrics["force_pressure_over_momentum"]}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scenes", nargs="+")
+    ap.add_argument("--resolution", type=float, action="append", required=True)
+    ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--t-end", type=float)
+    ap.add_argument("--work", type=Path, default=RESULTS / "runs")
+    ap.add_argument("--tag", default="")
+    args = ap.parse_args(argv)
+    rows = []
+    for name in args.scenes:
+        for res in args.resolution:
+            sets = [f"numerics.resolution={res}", *args.sets] + ([f"run.t_end={args.t_end}"] if args.t_end else [])
+            scene = load_scene_file(scene_path(name), sets)
+            out = args.work / f"{name}{args.tag}_r{res:g}"
+            h5 = out / "run.h5"
+            if not (h5.exists() and read_probes(h5)["attrs"].get("status") == "completed"):
+                run(scene, out, progress=False, overwrite=True)
+            metrics, _rows = validate_run(name, out, plots=True)
+            r = metrics["run"]
+            row = {"scene": name, "resolution": res, "smoothing": scene.numerics.smoothing,
+                   "integrator": scene.numerics.integrator, "particles": r["particle_count"], "steps": r["steps"],
+                   "wall_s": round(float(r["wall_time_s"]), 1),
+                   "particle_steps_per_s": round(r["particle_count"] * r["steps"] / r["wall_time_s"])}
+            row.update({k: (round(v, 4) if isinstance(v, float) else v) for k, v in headline(name, metrics).items()})
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    stem = RESULTS / f"convergence_{'_'.join(args.scenes)}{args.tag}"
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with open(f"{stem}.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    with open(f"{stem}.md", "w") as fh:
+        fh.write("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n")
+        for r in rows:
+            fh.write("| " + " | ".join(str(r.get(k, "")) for k in keys) + " |\n")
+    print(f"wrote {stem}.csv and {stem}.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
