@@ -45,7 +45,7 @@ def _load(path: Path, resolution, t_end, sets) -> "Scene":
         _fail(str(exc))
 
 
-def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool):
+def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool, usd: bool = True):
     from .runner import RunStopped, run
 
     device = _resolve_device(device)
@@ -55,7 +55,7 @@ def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool):
                   f"{scene.numerics.smoothing}, {scene.numerics.integrator}, t_end {scene.run.t_end:g} s, "
                   f"device {device}, output {out}")
     try:
-        result = run(scene, out, device=device, progress=progress, overwrite=overwrite)
+        result = run(scene, out, device=device, progress=progress, overwrite=overwrite, usd=usd)
     except FileExistsError as exc:
         _fail(str(exc))
     except RunStopped as exc:
@@ -75,6 +75,7 @@ DEVICE = typer.Option("cpu", "--device", help="Warp device: cpu, cuda, cuda:N")
 SET = typer.Option(None, "--set", help="override a scene field, KEY=VALUE (repeatable), e.g. fluid.depth=0.6")
 QUIET = typer.Option(False, "--quiet", "-q", help="no progress bar")
 OVERWRITE = typer.Option(False, "--overwrite", help="replace an existing output directory")
+USD = typer.Option(True, "--usd/--no-usd", help="write run.usdc (time-sampled particles and bodies)")
 
 
 @app.command("list")
@@ -91,22 +92,22 @@ def list_scenes():
 def run_named_scene(name: str = typer.Argument(..., help="a named scene (see `warpsph list`)"),
                     resolution: Optional[float] = RESOLUTION, t_end: Optional[float] = T_END,
                     out: Optional[Path] = OUT, device: str = DEVICE, set_: Optional[List[str]] = SET,
-                    quiet: bool = QUIET, overwrite: bool = OVERWRITE):
+                    quiet: bool = QUIET, overwrite: bool = OVERWRITE, usd: bool = USD):
     """Run a named scene."""
     try:
         path = scene_path(name)
     except KeyError:
         _fail(f"no scene named {name!r}; named scenes: {', '.join(scene_names())}")
-    _run(_load(path, resolution, t_end, set_), out, device, quiet, overwrite)
+    _run(_load(path, resolution, t_end, set_), out, device, quiet, overwrite, usd)
 
 
 @app.command("run")
 def run_scene_file(file: Path = typer.Argument(..., help="a scene TOML file"),
                    resolution: Optional[float] = RESOLUTION, t_end: Optional[float] = T_END,
                    out: Optional[Path] = OUT, device: str = DEVICE, set_: Optional[List[str]] = SET,
-                   quiet: bool = QUIET, overwrite: bool = OVERWRITE):
+                   quiet: bool = QUIET, overwrite: bool = OVERWRITE, usd: bool = USD):
     """Run a scene file."""
-    _run(_load(file, resolution, t_end, set_), out, device, quiet, overwrite)
+    _run(_load(file, resolution, t_end, set_), out, device, quiet, overwrite, usd)
 
 
 @app.command("validate")
@@ -154,6 +155,57 @@ def validate(name: str = typer.Argument(..., help="a validated scene: " + ", ".j
         table.add_row(*[escape(str(cell)) for cell in row])
     Console().print(table)
     console.print(f"metrics: {out / 'metrics.json'}")
+
+
+def _run_dir(run_dir: Path) -> Path:
+    if not (run_dir / "run.h5").is_file():
+        _fail(f"{run_dir} holds no run.h5 (not a warpsph output directory)")
+    return run_dir
+
+
+@app.command("inspect")
+def inspect_run(run_dir: Path = typer.Argument(..., help="an output directory")):
+    """Print a summary of a run: scene, particles, steps, times, probes with min/max."""
+    from rich.table import Table
+
+    from .report import summary
+
+    info = summary(_run_dir(run_dir))
+    out = Console()
+    out.print(f"[bold]{info['scene']}[/] ({info['status']}): {info['particles']} particles, resolution "
+              f"{info['resolution']:g} /m, {info['smoothing']}; {info['steps']} steps to t = {info['sim_time_s']:.4g} s "
+              f"in {info['wall_time_s']:.1f} s wall (+{info['compile_time_s']:.1f} s setup); {info['frames']} frames; "
+              f"{info['wall_reflections']} wall reflections; bodies: {', '.join(info['bodies']) or 'none'}")
+    table = Table("probe", "samples", "min", "max")
+    for name, (lo, hi, n) in info["probes"].items():
+        table.add_row(name, str(n), f"{lo:.6g}", f"{hi:.6g}")
+    out.print(table)
+
+
+@app.command("plot")
+def plot(run_dir: Path = typer.Argument(..., help="an output directory")):
+    """Write a PNG of every probe and body series into the run directory."""
+    from .report import plot_run
+
+    try:
+        paths = plot_run(_run_dir(run_dir))
+    except ImportError as exc:
+        _fail(str(exc))
+    console.print(f"wrote {len(paths)} PNGs in {run_dir}")
+
+
+@app.command("snapshot")
+def snapshot(run_dir: Path = typer.Argument(..., help="an output directory"),
+             time: float = typer.Option(..., "--time", "-t", help="simulated time [s]; the nearest frame is used"),
+             out: Optional[Path] = typer.Option(None, "--out", "-o", help="PNG path")):
+    """Write a PNG of the particles coloured by pressure, with walls and bodies."""
+    from .report import snapshot as take
+
+    try:
+        path = take(_run_dir(run_dir), time, out)
+    except (ImportError, FileNotFoundError) as exc:
+        _fail(str(exc))
+    console.print(f"wrote {path}")
 
 
 def main():  # pragma: no cover

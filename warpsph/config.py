@@ -80,6 +80,9 @@ class RunSpec:
     t_end: float = spec(lo=0.0, lo_open=True, doc="simulated time [s]")
     probe_every: int = spec(10, lo=1, doc="steps between probe samples")
     output_interval: float = spec(0.1, lo=0.0, lo_open=True, doc="simulated seconds between file flushes")
+    frame_rate: float = spec(50.0, lo=0.0, doc="particle frames (HDF5, USD) per simulated second; 0: none")
+    pressure_range: list[float] = spec(factory=lambda: [0.0, 0.0],
+                                       doc="USD colour map range [Pa]; [0, 0]: 0 to 1.5 rho0 g depth")
 
 
 @dataclass(kw_only=True)
@@ -368,6 +371,9 @@ def validate_scene(scene: Scene) -> None:
     if f.depth < 4 * dx or f.width < 4 * dx:
         raise SceneError(f"scene field 'numerics.resolution': {scene.numerics.resolution} /m gives "
                          f"fewer than 4 particles across the water block; raise it")
+    r = scene.run
+    if len(r.pressure_range) != 2 or (r.pressure_range != [0.0, 0.0] and r.pressure_range[1] <= r.pressure_range[0]):
+        raise SceneError(f"scene field 'run.pressure_range': {r.pressure_range} must be [low, high] with high > low")
     names = [p.name for p in scene.probes] + [s.name for b in scene.bodies for s in b.sensors]
     dup = {n for n in names if names.count(n) > 1}
     if dup:

@@ -91,8 +91,59 @@ def prepare_out_dir(out_dir: Path, overwrite: bool) -> Path:
     return out_dir
 
 
+class FrameWriter:
+    """Particle frames at run.frame_rate: HDF5 always, USD (run.usdc) unless switched off."""
+
+    def __init__(self, sim, out_dir: Path, h5: RunFile, usd: bool):
+        from .initial import tait_b
+
+        self.sim, self.h5 = sim, h5
+        scene = sim.scene
+        self.frame_dt = 1.0 / scene.run.frame_rate
+        self.next_time = 0.0
+        self.k = 0
+        f = scene.fluid
+        self.b = tait_b(f.density, f.sound_speed, f.gamma)
+        self.usd = None
+        if usd:
+            from .io.usd import UsdRunWriter
+
+            lo, hi = scene.run.pressure_range
+            if hi <= lo:
+                lo, hi = 0.0, 1.5 * f.density * scene.numerics.gravity * f.depth
+            self.usd = UsdRunWriter(out_dir / "run.usdc", fps=scene.run.frame_rate, particle_diameter=sim.model.dx,
+                                    pressure_range=(lo, hi))
+            self.usd.add_walls(sim.model.wall_segments, thickness=sim.model.dx)
+            if sim.model.bodies is not None:
+                for name, verts in zip(sim.model.bodies.names, sim.model.bodies.vertices):
+                    self.usd.add_body(name, verts)
+
+    def due(self, t: float) -> bool:
+        return t >= self.next_time - 1e-12
+
+    def write(self) -> None:
+        st, f = self.sim.state, self.sim.scene.fluid
+        x, v, rho = st.x.numpy().copy(), st.v.numpy().copy(), st.rho.numpy().copy()
+        p = self.b * (np.power(rho / f.density, f.gamma) - 1.0)
+        self.h5.add_frame(self.k, st.time, x, v, p, rho)
+        if self.usd is not None:
+            bodies = None
+            if st.body is not None:
+                pos = st.body.pos.numpy()
+                bodies = {name: ((float(pos[i, 0]), float(pos[i, 1])), 0.0)
+                          for i, name in enumerate(self.sim.model.bodies.names)}
+            self.usd.write_frame(self.k, st.time, x, v, p, rho, bodies=bodies)
+            self.usd.save()
+        self.k += 1
+        self.next_time = self.k * self.frame_dt
+
+    def close(self) -> None:
+        if self.usd is not None:
+            self.usd.close()
+
+
 def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool = True,
-        overwrite: bool = False) -> RunResult:
+        overwrite: bool = False, usd: bool = True) -> RunResult:
     out_dir = prepare_out_dir(Path(out_dir), overwrite)
     t_setup = time.perf_counter()
     sim = Simulation(scene, device)
@@ -106,6 +157,7 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
     if monitor is not None:
         h5.add_bodies(monitor)
     body_records = []
+    frames = FrameWriter(sim, out_dir, h5, usd) if scene.run.frame_rate > 0 else None
     (out_dir / "scene.json").write_text(json.dumps(scene.to_dict(), indent=2))
     times, values = [], []
     run_cfg = scene.run
@@ -138,10 +190,14 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
     try:
         with reporter:
             take_sample()
+            if frames is not None:
+                frames.write()
             while st.time < run_cfg.t_end:
                 dt = sim.advance()
                 if st.step % run_cfg.probe_every == 0:
                     take_sample()
+                if frames is not None and frames.due(st.time):
+                    frames.write()
                 if st.time >= next_flush:
                     health = sim.check_health()
                     outside = max(outside, health["outside"])
@@ -156,8 +212,15 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
         status, message = "interrupted", "interrupted by the user"
     except BlowUpError as exc:
         status, message = "failed", f"the simulation blew up: {exc}"
+    except OSError as exc:  # a full disk, a vanished output directory
+        status, message = "failed", f"writing the output failed: {exc}"
     finally:
-        flush()
+        try:
+            flush()
+        except OSError:
+            pass
+        if frames is not None:
+            frames.close()
         wall = time.perf_counter() - t0
         reflections = int(sim.solver.wall_reflections.numpy()[0])
         h5.set_attrs(status=status, steps=st.step, wall_time_s=wall, particles_outside=outside,

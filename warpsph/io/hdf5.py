@@ -85,6 +85,19 @@ class RunFile:
             ds.resize((n0 + len(times), ds.shape[1]))
             ds[n0:] = np.array([r["face_pressure"][self._body_mask[k]] for r in records])
 
+    def add_frame(self, k: int, time: float, position, velocity, pressure, density) -> None:
+        """`/frames/<k>` (k zero-padded to 6 digits) with `position`, `velocity` (n, 2) [m, m/s],
+        `pressure` [Pa], `density` [kg/m^3], attribute `time` [s]; chunked, gzip-compressed."""
+        frames = self.file.require_group("frames")
+        g = frames.create_group(f"{k:06d}")
+        g.attrs["time"] = float(time)
+        for name, data, units in (("position", position, "m"), ("velocity", velocity, "m/s"),
+                                  ("pressure", pressure, "Pa"), ("density", density, "kg/m^3")):
+            ds = g.create_dataset(name, data=np.asarray(data, dtype=np.float32), chunks=True,
+                                  compression="gzip", compression_opts=4, shuffle=True)
+            ds.attrs["units"] = units
+        frames.attrs["count"] = len(frames)
+
     def append_probes(self, times, values) -> None:
         times = np.asarray(times, dtype=np.float64)
         if times.size == 0:

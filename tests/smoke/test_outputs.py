@@ -1,0 +1,95 @@
+"""Output files: USD stage against the HDF5 frames, --no-usd, interrupted runs, inspect/plot/snapshot."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+from pxr import Usd, UsdGeom
+from typer.testing import CliRunner
+
+from warpsph.cli import app
+
+WEDGE = ["scene", "wedge15", "--resolution", "30", "--set", "parameters.after_impact=0.02", "--quiet"]
+
+
+def test_usd_stage_matches_hdf5_frames_and_body_state(tmp_path):
+    out = tmp_path / "w"
+    res = CliRunner().invoke(app, [*WEDGE, "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    stage = Usd.Stage.Open(str(out / "run.usdc"))
+    with h5py.File(out / "run.h5", "r") as f:
+        keys = sorted(f["frames"])
+        frames = {k: (f["frames"][k]["position"][()], f["frames"][k]["pressure"][()], f["frames"][k].attrs["time"])
+                  for k in keys}
+        body_t = f["body/wedge/time"][()]
+        body_y = f["body/wedge/position"][:, 1]
+    assert stage.GetTimeCodesPerSecond() == 400.0 and stage.GetFramesPerSecond() == 400.0
+    assert stage.GetStartTimeCode() == 0 and stage.GetEndTimeCode() == len(keys) - 1
+    assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.y and UsdGeom.GetStageMetersPerUnit(stage) == 1.0
+    assert stage.GetDefaultPrim().GetPath() == "/World"
+    pts = UsdGeom.Points(stage.GetPrimAtPath("/World/Fluid"))
+    assert len(pts.GetPointsAttr().GetTimeSamples()) == len(keys)
+    assert not pts.GetWidthsAttr().GetTimeSamples()
+    pressure = UsdGeom.PrimvarsAPI(pts).GetPrimvar("pressure")
+    xform = UsdGeom.Xformable(stage.GetPrimAtPath("/World/Bodies/wedge"))
+    for k in (keys[0], keys[len(keys) // 2], keys[-1]):
+        x, p, t = frames[k]
+        code = int(k)
+        np.testing.assert_allclose(np.array(pts.GetPointsAttr().Get(code))[:, :2], x, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(np.array(pressure.Get(code)), p, rtol=1e-6, atol=1e-3)
+        # the body transform follows the body state recorded at the same time
+        y_usd = xform.ComputeLocalToWorldTransform(code).ExtractTranslation()[1]
+        assert abs(y_usd - np.interp(t, body_t, body_y)) < 1e-4
+    assert frames[keys[-1]][2] > frames[keys[0]][2]
+
+
+def test_no_usd_writes_no_usd(tmp_path):
+    out = tmp_path / "n"
+    res = CliRunner().invoke(app, [*WEDGE, "--out", str(out), "--no-usd"])
+    assert res.exit_code == 0, res.output
+    assert not (out / "run.usdc").exists()
+    with h5py.File(out / "run.h5", "r") as f:
+        assert len(f["frames"]) > 0
+
+
+def test_interrupted_run_keeps_valid_files(tmp_path):
+    out = tmp_path / "int"
+    cmd = [sys.executable, "-m", "warpsph", "scene", "tank", "--resolution", "20", "--t-end", "30",
+           "--set", "run.output_interval=0.02", "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 240
+    while time.time() < deadline:  # wait until it has flushed some samples
+        time.sleep(1.0)
+        if (out / "probes.csv").exists() and len((out / "probes.csv").read_text().splitlines()) > 20:
+            break
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert "interrupted" in err and "run.h5" in err
+    with h5py.File(out / "run.h5", "r") as f:
+        assert f.attrs["status"] == "interrupted"
+        t = f["probes/time"][()]
+        assert t.size > 20 and np.all(np.diff(t) > 0)
+        assert f["probes/p_c50"].shape == t.shape
+        assert len(f["frames"]) >= 1
+    stage = Usd.Stage.Open(str(out / "run.usdc"))
+    assert stage.GetPrimAtPath("/World/Fluid").IsValid()
+    rows = (out / "probes.csv").read_text().splitlines()
+    assert len(rows) - 1 == t.size
+
+
+def test_inspect_plot_snapshot(tmp_path):
+    out = tmp_path / "w"
+    runner = CliRunner()
+    assert runner.invoke(app, [*WEDGE, "--out", str(out), "--no-usd"]).exit_code == 0
+    res = runner.invoke(app, ["inspect", str(out)])
+    assert res.exit_code == 0 and "wedge15" in res.output and "P2" in res.output
+    assert runner.invoke(app, ["plot", str(out)]).exit_code == 0
+    assert (out / "probe_P2.png").stat().st_size > 1000 and (out / "body_wedge.png").exists()
+    res = runner.invoke(app, ["snapshot", str(out), "--time", "0.05", "--out", str(out / "s.png")])
+    assert res.exit_code == 0 and (out / "s.png").stat().st_size > 1000
+    res = runner.invoke(app, ["inspect", str(tmp_path)])
+    assert res.exit_code == 2 and "no run.h5" in res.output
