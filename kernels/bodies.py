@@ -36,6 +36,9 @@ class BodyFaces:
     face_count: wp.array(dtype=int)  # per body
     share_prev: wp.array(dtype=int)  # the face before f if they share an obtuse vertex, else -1
     share_next: wp.array(dtype=int)  # the face after f, likewise
+    bin_first: wp.array(dtype=int)  # per face: first bin of its wall-pressure bins
+    bin_count: wp.array(dtype=int)  # per face: number of bins (each bin_width long)
+    bin_width: float
 
 
 _CACHE = {}
@@ -94,7 +97,7 @@ def body_ghost_kernel(hydrostatic: bool):
                             p_g = p_a + eos.rho0 * wp.dot(gravity, xg - xa)
                             rho_g = tait_density(eos, p_g)
                         vg = reflect_velocity(nb.v[a], body_vel[k], n)
-                        emit_ghost(nb, counter, first_slot, capacity, xg, vg, rho_g, p_g, nb.m[a], k)
+                        emit_ghost(nb, counter, first_slot, capacity, xg, vg, rho_g, p_g, nb.m[a], k, f)
 
     _CACHE[hydrostatic] = mirror_fluid_about_bodies
     return mirror_fluid_about_bodies

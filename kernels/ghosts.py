@@ -29,6 +29,7 @@ def emit_ghost(
     p_g: float,
     m_g: float,
     owner: int,
+    face: int,
 ):
     slot = wp.atomic_add(counter, 0, 1)
     # Past capacity the ghost is dropped; the host sees counter > capacity, grows and redoes.
@@ -40,6 +41,7 @@ def emit_ghost(
         nb.p[s] = p_g
         nb.m[s] = m_g
         nb.owner[s] = owner
+        nb.face[s] = face
 
 
 @wp.func
@@ -96,7 +98,7 @@ def wall_ghost_kernel(hydrostatic: bool):
                 xg = xa - 2.0 * d * n
                 state = ghost_state(eos, gravity, xa, xg, rho_a, p_a)
                 emit_ghost(nb, counter, first_slot, capacity, xg, reflect_velocity(va, zero, n),
-                           state[0], state[1], m_a, owner)
+                           state[0], state[1], m_a, owner, nb.face[a])
         for c in range(corner_first.shape[0]):
             i = corner_first[c]
             j = corner_second[c]
@@ -108,7 +110,7 @@ def wall_ghost_kernel(hydrostatic: bool):
                 xg = xa - 2.0 * di * ni - 2.0 * dj * nj
                 state = ghost_state(eos, gravity, xa, xg, rho_a, p_a)
                 vg = reflect_velocity(reflect_velocity(va, zero, ni), zero, nj)
-                emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], m_a, owner)
+                emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], m_a, owner, nb.face[a])
 
     _CACHE[hydrostatic] = mirror_fluid_about_walls
     return mirror_fluid_about_walls

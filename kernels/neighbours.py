@@ -17,6 +17,7 @@ class NeighbourSet:
     p: wp.array(dtype=float)
     m: wp.array(dtype=float)
     owner: wp.array(dtype=int)
+    face: wp.array(dtype=int)  # body ghosts (and their wall images): the face mirrored about; else -1
 
 
 @wp.func

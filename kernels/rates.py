@@ -17,10 +17,13 @@ left alone while the layered, high-frequency pressure noise that an impact leave
 
 The sum runs over fluid and ghost neighbours. The kernel is specialised at compile time on the
 smoothing function, on whether the scene has viscosity (alpha or beta > 0), density diffusion
-(delta > 0) and bodies, so a scene pays only for the terms it uses.
+(delta > 0) and bodies, so a scene pays only for the terms it uses. With bodies, the force each
+fluid particle exchanges with a body's ghosts is also binned along the faces (bins of one dx):
+that is the wall pressure consistent with the body force.
 """
 import warp as wp
 
+from .bodies import BodyFaces
 from .eos import TaitEOS, tait_sound_speed
 from .neighbours import NeighbourSet, planar
 
@@ -48,6 +51,9 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         accel: wp.array(dtype=wp.vec2),
         mu_max: wp.array(dtype=float),
         body_force: wp.array(dtype=wp.vec2),
+        faces: BodyFaces,
+        body_pos: wp.array(dtype=wp.vec2),
+        wall_force: wp.array(dtype=wp.vec2),
     ):
         a = wp.tid()
         xa = nb.x[a]
@@ -91,8 +97,15 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                 if wp.static(body_coupling):
                     k = nb.owner[b]
                     if k >= 0:
-                        # Newton's third law: the body gets the opposite of what its ghost gives a.
-                        wp.atomic_sub(body_force, k, nb.m[a] * acc_ab)
+                        # Newton's third law: the body gets the opposite of what its ghost gives a,
+                        # transmitted where the pair's midpoint projects onto the ghost's face
+                        f_ab = nb.m[a] * acc_ab
+                        wp.atomic_sub(body_force, k, f_ab)
+                        f = nb.face[b]
+                        mid = 0.5 * planar(xa + nb.x[b])
+                        s = wp.dot(mid - (body_pos[k] + faces.p0[f]), faces.tangent[f])
+                        i = wp.clamp(int(wp.floor(s / faces.bin_width)), 0, faces.bin_count[f] - 1)
+                        wp.atomic_sub(wall_force, faces.bin_first[f] + i, f_ab)
         if wp.static(diffusion):
             drho += 2.0 * delta * h * eos.c0 * diffusion_sum
         drho_dt[a] = drho

@@ -47,6 +47,7 @@ def neighbour_set(x, v=None, rho=None, m=None, p=None, radius=0.1, device="cpu")
     nb.p = wp.array(np.asarray(p, dtype=np.float32), dtype=float, device=device)
     nb.m = wp.array(np.asarray(m, dtype=np.float32), dtype=float, device=device)
     nb.owner = wp.array(np.full(n, int(OWNER_FLUID), dtype=np.int32), dtype=int, device=device)
+    nb.face = wp.full(n, -1, dtype=int, device=device)
     grid.build(nb.x, radius)
     nb.grid = grid.id
     del lo

@@ -170,7 +170,30 @@ def shared_neighbours(v: np.ndarray, offset: int = 0):
     return prev, nxt
 
 
-def device_faces(geom: BodyGeometry, device) -> body_kernels.BodyFaces:
+def face_bins(geom: BodyGeometry, bin_width: float):
+    """Wall-pressure bins along every face: (first bin per face, bin count per face, total)."""
+    counts = []
+    for v in geom.vertices:
+        _p0, _t, _n, length = faces_of(v)
+        counts += [max(int(np.ceil(l / bin_width)), 1) for l in length]
+    counts = np.array(counts, dtype=np.int32)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int32)
+    return first, counts, int(counts.sum())
+
+
+def empty_faces(device) -> body_kernels.BodyFaces:
+    """A BodyFaces with no faces, for kernels specialised without bodies (the argument is unused)."""
+    faces = body_kernels.BodyFaces()
+    for name in ("p0", "tangent", "normal"):
+        setattr(faces, name, wp.zeros(0, dtype=wp.vec2, device=device))
+    faces.length = wp.zeros(0, dtype=float, device=device)
+    for name in ("body", "first_face", "face_count", "share_prev", "share_next", "bin_first", "bin_count"):
+        setattr(faces, name, wp.zeros(0, dtype=int, device=device))
+    faces.bin_width = 1.0
+    return faces
+
+
+def device_faces(geom: BodyGeometry, device, bin_width: float) -> body_kernels.BodyFaces:
     p0s, ts, ns, ls, owner, prevs, nexts, first, count = [], [], [], [], [], [], [], [], []
     for k, v in enumerate(geom.vertices):
         p0, t, n, length = faces_of(v)
@@ -194,6 +217,10 @@ def device_faces(geom: BodyGeometry, device) -> body_kernels.BodyFaces:
     faces.face_count = wp.array(np.array(count, dtype=np.int32), dtype=int, device=device)
     faces.share_prev = wp.array(np.concatenate(prevs), dtype=int, device=device)
     faces.share_next = wp.array(np.concatenate(nexts), dtype=int, device=device)
+    bin_first, bin_count, _total = face_bins(geom, bin_width)
+    faces.bin_first = wp.array(bin_first, dtype=int, device=device)
+    faces.bin_count = wp.array(bin_count, dtype=int, device=device)
+    faces.bin_width = float(bin_width)
     return faces
 
 

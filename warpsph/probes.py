@@ -132,6 +132,20 @@ class BodyMonitor:
                 self.face_index += [f] * count
                 self.face_s.extend(s)
         self.sensor_names = [s.name for spec in model.scene.bodies for s in spec.sensors]
+        # wall-pressure bins (kernels/rates.py): which face, centre s, normal of each bin
+        from .bodies import face_bins
+
+        first, counts, total = face_bins(geom, model.dx)
+        self.bin_face = np.repeat(np.arange(len(counts)), counts)
+        self.bin_s = np.concatenate([(np.arange(c) + 0.5) * model.dx for c in counts])
+        normals = np.concatenate([faces_of(v)[2] for v in geom.vertices])
+        self.bin_normal = normals[self.bin_face]
+        self.bin_first, self.bin_counts = first, counts
+        face_base = np.concatenate([[0], np.cumsum([len(v) for v in geom.vertices])[:-1]])
+        self.sensor_face = np.array([face_base[k] + s.face for k, spec in enumerate(model.scene.bodies)
+                                     for s in spec.sensors], dtype=int)
+        self.sensor_s = np.array([s.distance for spec in model.scene.bodies for s in spec.sensors])
+        self.bin_body = np.repeat(np.concatenate([[k] * len(v) for k, v in enumerate(geom.vertices)]).astype(int), counts)
         self.sensor_local = np.array(sensor_local, dtype=np.float64).reshape(-1, 2)
         self.face_local = np.array(face_local, dtype=np.float64).reshape(-1, 2)
         self.face_normal = np.array(self.face_normal).reshape(-1, 2)
@@ -147,9 +161,24 @@ class BodyMonitor:
         self._shepard = probe_kernels.shepard_pressure_kernel(model.smoothing)
         self.last = None
 
+    def wall_pressure(self, solver) -> np.ndarray:
+        """Pressure of every wall bin from the force the fluid exchanged with the ghosts there in
+        the last evaluation: p = -F_bin . n / bin width. Its integral is the body force."""
+        f = solver.wall_force.numpy().astype(np.float64)
+        return -np.einsum("ij,ij->i", f, self.bin_normal) / self.model.dx
+
+    def sensor_pressure(self, bins: np.ndarray) -> np.ndarray:
+        """Sensors interpolate linearly between the bin centres of their face."""
+        out = np.zeros(len(self.sensor_s))
+        for i, (f, s) in enumerate(zip(self.sensor_face, self.sensor_s)):
+            a, n = self.bin_first[f], self.bin_counts[f]
+            out[i] = np.interp(s, self.bin_s[a:a + n], bins[a:a + n])
+        return out
+
     def sample(self, solver, state) -> np.ndarray:
-        """Sensor pressures for the current state (neighbour set already built from it); the body
-        record of the same instant is kept in self.last."""
+        """Sensor pressures (wall pressure from the exchanged force); the body record of the same
+        instant, with the Shepard-interpolated face pressure and its integral as the cross-check,
+        is kept in self.last."""
         m = self.model
         pos = state.body.pos.numpy().astype(np.float64)
         world = np.concatenate([self.sensor_local + pos[self.sensor_body], self.face_local + pos[self.face_body]])
@@ -172,7 +201,9 @@ class BodyMonitor:
         if m.scene.tank.symmetric:
             f_pressure[:, 0] = 0.0
             f_pressure[:, 1] *= m.force_factor[1]
+        bins = self.wall_pressure(solver)
         self.last = {
+            "wall_pressure": bins,
             "position": pos,
             "velocity": state.body.vel.numpy().astype(np.float64),
             "acceleration": solver.body_accel.numpy().astype(np.float64),
@@ -180,4 +211,4 @@ class BodyMonitor:
             "force_pressure": f_pressure,
             "face_pressure": face_p,
         }
-        return p[:n_s]
+        return self.sensor_pressure(bins)

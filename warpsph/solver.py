@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from .bodies import BodyState, device_faces
+from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
 from .kernels import gather, ghosts, mls, rates, reduce
 from .kernels.neighbours import OWNER_FLUID, NeighbourSet
@@ -33,9 +33,13 @@ class Solver:
         self.rates_kernel = rates.continuity_momentum_kernel(sm, model.viscosity, body_coupling=self.has_bodies,
                                                              diffusion=model.scene.numerics.delta > 0.0)
         self.wall_ghost_kernel = ghosts.wall_ghost_kernel(hydrostatic)
+        self.body_faces = empty_faces(dev)
+        self.wall_force = wp.zeros(1, dtype=wp.vec2, device=dev)
+        self.no_body_pos = wp.zeros(1, dtype=wp.vec2, device=dev)
         if self.has_bodies:
             self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic)
-            self.body_faces = device_faces(model.bodies, dev)
+            self.body_faces = device_faces(model.bodies, dev, bin_width=model.dx)
+            self.wall_force = wp.zeros(face_bins(model.bodies, model.dx)[2], dtype=wp.vec2, device=dev)
             self.body_motion = wp.array(model.bodies.motion, dtype=int, device=dev)
             self.body_mass = wp.array(model.bodies.mass, dtype=float, device=dev)
             self.body_force_total = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
@@ -86,6 +90,7 @@ class Solver:
         nb.m = wp.array(masses, dtype=float, device=dev)
         owner = np.full(total, int(OWNER_FLUID), dtype=np.int32)
         nb.owner = wp.array(owner, dtype=int, device=dev)
+        nb.face = wp.full(total, -1, dtype=int, device=dev)
         self.nb = nb
 
     def build_neighbours(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None) -> None:
@@ -142,9 +147,11 @@ class Solver:
         self.build_neighbours(x, v, rho, body)
         if self.has_bodies:
             self.body_force.zero_()
+            self.wall_force.zero_()
         wp.launch(self.rates_kernel, dim=self.n_fluid,
                   inputs=[self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
-                          self.drho_dt, self.accel, self.mu_max, self.body_force], device=m.device)
+                          self.drho_dt, self.accel, self.mu_max, self.body_force, self.body_faces,
+                          body.pos if body is not None else self.no_body_pos, self.wall_force], device=m.device)
         if self.has_bodies:
             wp.launch(body_kernels.body_acceleration, dim=self.n_bodies,
                       inputs=[self.body_motion, self.body_mass, self.body_force, m.gravity, wp.vec2(*m.force_factor),

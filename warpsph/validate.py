@@ -80,6 +80,7 @@ def validate_dambreak_square(data: dict, run_dir: Path, plots: bool) -> tuple[di
 
 PAPER_P2_PEAK_KPA = 38.0  # Veen & Gourlay Fig. 6b: SPH and Whelan (2004) both ~38 kPa at P2 (15 deg)
 ACCEL_FILTER_S = 1.0e-3  # acceleration averaged over 1 ms before peak-picking (acoustic ringing)
+PRESSURE_FILTER_S = 0.5e-3  # wall pressures averaged over 0.5 ms before peak-picking
 
 
 def _moving_average(t, v, width):
@@ -140,11 +141,16 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
                      f"{fd['t_peak_rel_error']:+.3f} (rel)", "pass" if ok_t else "FAIL"))
         rows.append(("peak deceleration unfiltered [m/s^2]", "-", f"{raw['peak_deceleration_sim']:.2f}", "-", "-"))
         sensors = {}
+        t_probe = probes["time"]
         for s in spec["sensors"]:
-            peak = float(np.nanmax(probes[s["name"]])) / 1e3
-            sensors[s["name"]] = {"distance": s["distance"], "peak_kPa": peak}
+            series = probes[s["name"]]
+            peak = float(np.nanmax(_moving_average(t_probe, series, PRESSURE_FILTER_S))) / 1e3
+            sensors[s["name"]] = {"distance": s["distance"], "peak_kPa": peak,
+                                  "peak_kPa_unfiltered": float(np.nanmax(series)) / 1e3,
+                                  "filter_s": PRESSURE_FILTER_S}
             ref = f"{PAPER_P2_PEAK_KPA:.0f}" if s["name"] == "P2" and abs(beta - 15) < 1e-9 else "-"
-            rows.append((f"sensor {s['name']} ({s['distance']} m from the apex): peak [kPa]", ref, f"{peak:.1f}",
+            rows.append((f"sensor {s['name']} ({s['distance']} m from the apex): peak [kPa] (0.5 ms average; "
+                         f"unfiltered {sensors[s['name']]['peak_kPa_unfiltered']:.1f})", ref, f"{peak:.1f}",
                          "-" if ref == "-" else f"{peak / PAPER_P2_PEAK_KPA - 1:+.2f} (rel)", "-"))
         metrics["sensors"] = sensors
         metrics["pass"] = bool(ok_a and ok_t)
@@ -153,23 +159,29 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
                            rho, g, t_imp, acceleration_positive_down=False)
     else:
         V = -spec["velocity"][1]
-        face0 = body["face_index"] == 0
-        series = {f"face_s{s:.3f}": (float(s), body["face_pressure"][:, face0][:, k])
-                  for k, s in enumerate(body["face_s"][face0])}
+        # the wall pressure along face 0 (bins of the exchanged force), 0.5 ms averages
+        face0 = body["wall_face_index"] == 0
+        profile = np.column_stack([_moving_average(t, body["wall_pressure"][:, j], PRESSURE_FILTER_S)
+                                   for j in np.flatnonzero(face0)])
+        s_bins = body["wall_s"][face0]
+        series = {f"wall_s{s:.3f}": (float(s), profile[:, k]) for k, s in enumerate(s_bins)}
         cs = constant_speed_metrics(t, body["force"][:, 1], series, beta, V, rho, t_imp, beam=beam)
+        cs["pressure_filter_s"] = PRESSURE_FILTER_S
         # where along the face the peak sits, against Wagner's spray root s = c / cos(beta)
         from .theory.wedge import wagner_constant_speed
 
-        k = int(np.argmax(body["face_pressure"][:, face0].max(axis=0)))
-        t_peak = cs["sensors"][list(series)[k]]["t_peak_after_impact"]
+        k = list(series).index(cs["Cp_max_sensor"])
+        t_peak = cs["sensors"][cs["Cp_max_sensor"]]["t_peak_after_impact"]
         s_root = float(wagner_constant_speed(beta, V, t_peak, rho).s_peak)
-        cs["peak_position_s"] = float(body["face_s"][face0][k])
+        cs["peak_position_s"] = float(s_bins[k])
         cs["peak_position_Wagner_s"] = s_root
+        cs["peak_time_after_impact"] = t_peak
         metrics["constant_speed"] = cs
         ok_cp = abs(cs["Cp_ratio_to_Wagner"] - 1) <= 0.2
-        rows.append(("peak Cp on face 0 vs Wagner", f"{cs['Cp_max_Wagner']:.2f}", f"{cs['Cp_max_observed']:.2f}",
+        rows.append(("peak Cp on face 0 (wall pressure, 0.5 ms average) vs Wagner", f"{cs['Cp_max_Wagner']:.2f}",
+                     f"{cs['Cp_max_observed']:.2f}",
                      f"{cs['Cp_ratio_to_Wagner'] - 1:+.3f} (rel)", "pass" if ok_cp else "FAIL"))
-        rows.append(("its position s [m] (at its time) vs Wagner's spray root", f"{s_root:.3f}",
+        rows.append((f"its position s [m] at {t_peak * 1e3:.1f} ms vs Wagner's spray root c/cos(beta)", f"{s_root:.3f}",
                      f"{cs['peak_position_s']:.3f}", "-", "-"))
         rows.append((f"F/(rho V^3 t) (c in 0.2-0.9 of B/2): von Karman {cs['force_coefficient_von_Karman']:.1f}, "
                      f"Wagner {cs['force_coefficient_Wagner']:.1f}", "between", f"{cs['force_coefficient_measured']:.1f}",

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 import warp as wp
 
+from warpsph.bodies import empty_faces
 from warpsph.initial import lattice, tait_b
 from warpsph.kernels.eos import TaitEOS, tait_pressure  # noqa: F401
 from warpsph.kernels.rates import continuity_momentum_kernel
@@ -25,7 +26,8 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     mu = wp.zeros(n, dtype=float)
     bf = wp.zeros(1, dtype=wp.vec2)
     wp.launch(continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0), dim=n,
-              inputs=[nb, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), drho, acc, mu, bf])
+              inputs=[nb, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), drho, acc, mu, bf,
+                      empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros(1, dtype=wp.vec2)])
     return drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
 
 

@@ -60,11 +60,20 @@ class RunFile:
             ds = g.create_dataset("face_pressure", shape=(0, npts), maxshape=(None, npts), dtype="f4",
                                   chunks=(max(1, min(256, 65536 // max(npts, 1))), npts), compression="gzip")
             ds.attrs["units"] = "Pa"
+            bins = monitor.bin_body == k
+            nbins = int(bins.sum())
+            ds = g.create_dataset("wall_pressure", shape=(0, nbins), maxshape=(None, nbins), dtype="f4",
+                                  chunks=(max(1, min(256, 65536 // max(nbins, 1))), nbins), compression="gzip")
+            ds.attrs["units"] = "Pa"
+            local_face = monitor.bin_face[bins] - monitor.bin_face[bins].min()
+            g["wall_face_index"] = local_face
+            g["wall_s"] = monitor.bin_s[bins]
             g["face_index"] = monitor.face_index[mine]
             g["face_s"] = monitor.face_s[mine]
             g["face_local"] = monitor.face_local[mine]
             g.attrs["mass_per_length"] = float(self._scene_body(name)["mass"])
         self._body_mask = [monitor.face_body == k for k in range(len(self.body_names))]
+        self._bin_mask = [monitor.bin_body == k for k in range(len(self.body_names))]
 
     def _scene_body(self, name):
         return next(b for b in json.loads(self.file.attrs["scene"])["bodies"] if b["name"] == name)
@@ -84,6 +93,9 @@ class RunFile:
             ds = g["face_pressure"]
             ds.resize((n0 + len(times), ds.shape[1]))
             ds[n0:] = np.array([r["face_pressure"][self._body_mask[k]] for r in records])
+            ds = g["wall_pressure"]
+            ds.resize((n0 + len(times), ds.shape[1]))
+            ds[n0:] = np.array([r["wall_pressure"][self._bin_mask[k]] for r in records])
 
     def add_frame(self, k: int, time: float, position, velocity, pressure, density) -> None:
         """`/frames/<k>` (k zero-padded to 6 digits) with `position`, `velocity` (n, 2) [m, m/s],
