@@ -54,8 +54,9 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         faces: BodyFaces,
         body_pos: wp.array(dtype=wp.vec2),
         wall_force: wp.array(dtype=wp.vec2),
+        first: int,
     ):
-        a = wp.tid()
+        a = wp.tid() + first  # launches may cover a slice of the fluid (one per CPU thread)
         xa = nb.x[a]
         va = nb.v[a]
         rho_a = nb.rho[a]

@@ -73,6 +73,7 @@ class NumericsSpec:
                                doc="ghost pressure: hydrostatic correction (default) or the paper's copy")
     verlet_euler_every: int = spec(40, lo=1, doc="Verlet: an Euler step every N steps")
     gravity: float = spec(9.81, lo=0.0, doc="gravitational acceleration [m/s^2], acting in -y")
+    cpu_threads: int = spec(2, lo=1, hi=64, doc="CPU device: threads that share the neighbour pass")
 
 
 @dataclass(kw_only=True)

@@ -7,6 +7,8 @@ kernel it runs; terms a scene does not use are not compiled in (viscosity) or ne
 """
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import warp as wp
 
@@ -17,6 +19,13 @@ from .kernels.neighbours import OWNER_FLUID, NeighbourSet
 from .model import Model
 
 GHOST_GROWTH = 1.5
+
+
+def _slices(n: int, parts: int):
+    """(first, count) of `parts` contiguous ranges covering [0, n)."""
+    parts = max(1, min(parts, n))
+    edges = np.linspace(0, n, parts + 1).astype(int)
+    return [(int(a), int(b - a)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
 class Solver:
@@ -65,6 +74,11 @@ class Solver:
         self.wall_reflections = wp.zeros(1, dtype=int, device=dev)
 
         self._allocate_neighbours(self._ghost_estimate())
+        # Warp's CPU launches run on one thread and release the GIL, so the neighbour pass is split
+        # over threads in disjoint particle ranges (every particle writes only its own rates).
+        threads = model.scene.numerics.cpu_threads if wp.get_device(dev).is_cpu else 1
+        self.slices = _slices(n, threads)
+        self.pool = ThreadPoolExecutor(len(self.slices)) if len(self.slices) > 1 else None
 
     # -- neighbour set --------------------------------------------------------------------------
     def _ghost_estimate(self) -> int:
@@ -148,14 +162,24 @@ class Solver:
         if self.has_bodies:
             self.body_force.zero_()
             self.wall_force.zero_()
-        wp.launch(self.rates_kernel, dim=self.n_fluid,
-                  inputs=[self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
-                          self.drho_dt, self.accel, self.mu_max, self.body_force, self.body_faces,
-                          body.pos if body is not None else self.no_body_pos, self.wall_force], device=m.device)
+        inputs = [self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
+                  self.drho_dt, self.accel, self.mu_max, self.body_force, self.body_faces,
+                  body.pos if body is not None else self.no_body_pos, self.wall_force]
+        self._launch_sliced(self.rates_kernel, inputs)
         if self.has_bodies:
             wp.launch(body_kernels.body_acceleration, dim=self.n_bodies,
                       inputs=[self.body_motion, self.body_mass, self.body_force, m.gravity, wp.vec2(*m.force_factor),
                               self.body_force_total, self.body_accel], device=m.device)
+
+    def _launch_sliced(self, kernel, inputs) -> None:
+        dev = self.model.device
+        if self.pool is None:
+            wp.launch(kernel, dim=self.n_fluid, inputs=[*inputs, 0], device=dev)
+            return
+        futures = [self.pool.submit(wp.launch, kernel, dim=count, inputs=[*inputs, first], device=dev)
+                   for first, count in self.slices]
+        for f in futures:
+            f.result()
 
     def time_step(self, rho: wp.array) -> float:
         """Adaptive dt from the rates of the last evaluation (CFL x min of force and acoustic limits)."""

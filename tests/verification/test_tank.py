@@ -47,3 +47,14 @@ def test_paper_ghosts_let_the_bottom_layer_sag():
     assert np.isfinite(s_m).all()
     assert sim_h.state.x.numpy()[:, 1].min() > 0.4 * dx
     assert sim_m.state.x.numpy()[:, 1].min() < 0.25 * dx
+
+
+def test_two_cpu_threads_give_identical_results():
+    """The neighbour pass split over two threads (disjoint particle ranges) changes nothing."""
+    runs = []
+    for threads in (1, 2):
+        sim, s = _run_tank(0.1, numerics__cpu_threads=threads)
+        runs.append((sim.state.x.numpy().copy(), sim.state.rho.numpy().copy(), s))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    np.testing.assert_array_equal(runs[0][2], runs[1][2])
