@@ -12,7 +12,7 @@ from .scenes import scene_names, scene_path
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="warpsph: 2D weakly-compressible SPH for slamming, dam breaks and still tanks.")
-console = Console(stderr=True)
+console = Console(stderr=True, soft_wrap=True)  # no hard wraps: paths stay copyable
 
 
 def _fail(message: str, code: int = 2):
@@ -108,6 +108,22 @@ def run_scene_file(file: Path = typer.Argument(..., help="a scene TOML file"),
                    quiet: bool = QUIET, overwrite: bool = OVERWRITE, usd: bool = USD):
     """Run a scene file."""
     _run(_load(file, resolution, t_end, set_), out, device, quiet, overwrite, usd)
+
+
+@app.command("resume")
+def resume_run(run_dir: Path = typer.Argument(..., help="the output directory of an interrupted run"),
+               device: str = DEVICE, quiet: bool = QUIET):
+    """Continue an interrupted run from its last checkpoint, appending to the same files."""
+    from .runner import RunStopped, resume
+
+    device = _resolve_device(device)
+    try:
+        result = resume(_run_dir(run_dir), device=device, progress=not quiet and console.is_terminal)
+    except FileNotFoundError as exc:
+        _fail(str(exc))
+    except RunStopped as exc:
+        _fail(str(exc), code=1)
+    console.print(f"done: {result.steps} steps in all, t = {result.sim_time:.6g} s; files in {result.out_dir}")
 
 
 @app.command("validate")

@@ -82,6 +82,7 @@ class RunSpec:
     probe_every: int = spec(10, lo=1, doc="steps between probe samples")
     output_interval: float = spec(0.1, lo=0.0, lo_open=True, doc="simulated seconds between file flushes")
     frame_rate: float = spec(50.0, lo=0.0, doc="particle frames (HDF5, USD) per simulated second; 0: none")
+    checkpoint_every: int = spec(10, lo=0, doc="frames between checkpoints for `warpsph resume` (0: none)")
     pressure_range: list[float] = spec(factory=lambda: [0.0, 0.0],
                                        doc="USD colour map range [Pa]; [0, 0]: 0 to 1.5 rho0 g depth")
 

@@ -12,7 +12,7 @@ import warp as wp
 from .config import Scene
 from .io.csv import ProbeCsv
 from .io.hdf5 import RunFile
-from .simulation import BlowUpError, Simulation
+from .simulation import BlowUpError, Simulation, load_checkpoint, save_checkpoint
 
 
 class RunStopped(RuntimeError):
@@ -142,72 +142,138 @@ class FrameWriter:
             self.usd.close()
 
 
+class _Outputs:
+    """The files of a run and their cadence: probe samples (flushed every output interval), frames
+    (HDF5 and USD) and checkpoints (every run.checkpoint_every frames)."""
+
+    def __init__(self, sim, out_dir: Path, h5: RunFile, csv: ProbeCsv, frames, n_samples: int = 0):
+        self.sim, self.out_dir, self.h5, self.csv, self.frames = sim, out_dir, h5, csv, frames
+        self.monitor = sim.probes.bodies
+        self.times, self.values, self.body_records = [], [], []
+        self.n_samples = n_samples
+        self.checkpoint_every = sim.scene.run.checkpoint_every
+
+    def sample(self) -> None:
+        sim = self.sim
+        self.times.append(sim.state.time)
+        self.values.append(sim.sample_probes())
+        if self.monitor is not None:
+            self.body_records.append(self.monitor.last)
+
+    def flush(self, **attrs) -> None:
+        self.h5.append_probes(self.times, self.values)
+        if self.monitor is not None:
+            self.h5.append_bodies(self.times, self.body_records)
+            self.body_records.clear()
+        self.csv.append(self.times, self.values)
+        self.n_samples += len(self.times)
+        self.times.clear()
+        self.values.clear()
+        self.h5.set_attrs(**attrs)
+        self.h5.flush()
+
+    def frame(self, extra: dict, **attrs) -> None:
+        """Write a frame if one is due; every checkpoint_every frames also a checkpoint, after a
+        flush so that the files and the checkpoint agree on what has been written."""
+        if self.frames is None or not self.frames.due(self.sim.state.time):
+            return
+        self.frames.write()
+        if self.checkpoint_every and self.frames.k % self.checkpoint_every == 0:
+            self.flush(**attrs)
+            save_checkpoint(self.sim, self.out_dir / "checkpoint.h5",
+                            {**extra, "n_samples": self.n_samples, "n_frames": self.frames.k})
+
+
 def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool = True,
         overwrite: bool = False, usd: bool = True) -> RunResult:
+    """Run a scene from t = 0 into a new output directory."""
     out_dir = prepare_out_dir(Path(out_dir), overwrite)
+    sim, compile_time = _build(scene, device)
+    names = sim.probes.names
+    h5 = RunFile(out_dir / "run.h5", scene.to_json(), sim.model.n_fluid, names, sim.probes.units)
+    if sim.probes.bodies is not None:
+        h5.add_bodies(sim.probes.bodies)
+    csv = ProbeCsv(out_dir / "probes.csv", names)
+    (out_dir / "scene.json").write_text(json.dumps(scene.to_dict(), indent=2))
+    frames = FrameWriter(sim, out_dir, h5, usd) if scene.run.frame_rate > 0 else None
+    outputs = _Outputs(sim, out_dir, h5, csv, frames)
+    outputs.sample()
+    if frames is not None:
+        frames.write()
+    return _loop(sim, outputs, progress, compile_time, next_flush=scene.run.output_interval, wall_before=0.0,
+                 outside=0)
+
+
+def resume(out_dir: str | Path, device: str = "cpu", progress: bool = True) -> RunResult:
+    """Continue a run from its last checkpoint, appending to the same files (frames and samples
+    written after the checkpoint are dropped first, so the series continue seamlessly)."""
+    from .config import scene_from_dict
+
+    out_dir = Path(out_dir)
+    ck = out_dir / "checkpoint.h5"
+    if not ck.is_file():
+        raise FileNotFoundError(f"{out_dir} has no checkpoint.h5 to resume from (run.checkpoint_every = 0, "
+                                f"or the run stopped before its first checkpoint)")
+    scene = scene_from_dict(json.loads((out_dir / "scene.json").read_text()))
+    sim, compile_time = _build(scene, device)
+    extra = load_checkpoint(sim, ck)
+    h5 = RunFile.reopen(out_dir / "run.h5", extra["n_samples"], extra["n_frames"])
+    if sim.probes.bodies is not None:
+        h5.restore_body_masks(sim.probes.bodies)
+    csv = ProbeCsv.reopen(out_dir / "probes.csv", extra["n_samples"])
+    frames = None
+    if scene.run.frame_rate > 0:
+        frames = FrameWriter(sim, out_dir, h5, usd=False)
+        frames.k = extra["n_frames"]
+        frames.next_time = frames.k * frames.frame_dt
+        if (out_dir / "run.usdc").exists():
+            from .io.usd import UsdRunWriter
+
+            frames.usd = UsdRunWriter.reopen(out_dir / "run.usdc", keep_frames=frames.k)
+    outputs = _Outputs(sim, out_dir, h5, csv, frames, n_samples=extra["n_samples"])
+    return _loop(sim, outputs, progress, compile_time, next_flush=extra["next_flush"],
+                 wall_before=extra["wall_time_s"], outside=extra["outside"])
+
+
+def _build(scene: Scene, device: str):
     t_setup = time.perf_counter()
     sim = Simulation(scene, device)
     wp.force_load(device=device)  # compile every kernel now, so wall time measures stepping only
-    compile_time = time.perf_counter() - t_setup
+    return sim, time.perf_counter() - t_setup
 
-    names = sim.probes.names
-    h5 = RunFile(out_dir / "run.h5", scene.to_json(), sim.model.n_fluid, names, sim.probes.units)
-    csv = ProbeCsv(out_dir / "probes.csv", names)
-    monitor = sim.probes.bodies
-    if monitor is not None:
-        h5.add_bodies(monitor)
-    body_records = []
-    frames = FrameWriter(sim, out_dir, h5, usd) if scene.run.frame_rate > 0 else None
-    (out_dir / "scene.json").write_text(json.dumps(scene.to_dict(), indent=2))
-    times, values = [], []
+
+def _loop(sim, outputs: _Outputs, progress: bool, compile_time: float, next_flush: float,
+          wall_before: float, outside: int) -> RunResult:
+    scene, st = sim.scene, sim.state
     run_cfg = scene.run
-    st = sim.state
-
-    def take_sample():
-        times.append(st.time)
-        values.append(sim.sample_probes())
-        if monitor is not None:
-            body_records.append(monitor.last)
-
-    def flush():
-        h5.append_probes(times, values)
-        if monitor is not None:
-            h5.append_bodies(times, body_records)
-            body_records.clear()
-        csv.append(times, values)
-        times.clear()
-        values.clear()
-        h5.set_attrs(steps=st.step, wall_time_s=time.perf_counter() - t0, compile_time_s=compile_time,
-                     sim_time_s=st.time)
-        h5.flush()
-
+    out_dir = outputs.out_dir
     status, message = "completed", ""
-    outside = 0
-    health = {"wall_reflections": 0}
     t0 = time.perf_counter()
-    next_flush = run_cfg.output_interval
+
+    def wall() -> float:
+        return wall_before + time.perf_counter() - t0
+
+    def attrs() -> dict:
+        return dict(steps=st.step, wall_time_s=wall(), compile_time_s=compile_time, sim_time_s=st.time)
+
+    def extra() -> dict:
+        return {"next_flush": next_flush, "wall_time_s": wall(), "outside": outside}
+
     reporter = _Progress(run_cfg.t_end, scene.name) if progress else _Quiet()
     try:
         with reporter:
-            take_sample()
-            if frames is not None:
-                frames.write()
             while st.time < run_cfg.t_end:
                 dt = sim.advance()
                 if st.step % run_cfg.probe_every == 0:
-                    take_sample()
-                if frames is not None and frames.due(st.time):
-                    frames.write()
+                    outputs.sample()
                 if st.time >= next_flush:
-                    health = sim.check_health()
-                    outside = max(outside, health["outside"])
-                    flush()
+                    outside = max(outside, sim.check_health()["outside"])
                     next_flush += run_cfg.output_interval
-                    wall = time.perf_counter() - t0
+                    outputs.flush(**attrs())
                     reporter.update(t=min(st.time, run_cfg.t_end), dt=dt,
-                                    rate=sim.model.n_fluid * st.step / max(wall, 1e-9))
-            health = sim.check_health()
-            outside = max(outside, health["outside"])
+                                    rate=sim.model.n_fluid * st.step / max(wall(), 1e-9))
+                outputs.frame(extra(), **attrs())
+            outside = max(outside, sim.check_health()["outside"])
     except KeyboardInterrupt:
         status, message = "interrupted", "interrupted by the user"
     except BlowUpError as exc:
@@ -216,21 +282,21 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
         status, message = "failed", f"writing the output failed: {exc}"
     finally:
         try:
-            flush()
+            outputs.flush(**attrs())
         except OSError:
             pass
-        if frames is not None:
-            frames.close()
-        wall = time.perf_counter() - t0
+        if outputs.frames is not None:
+            outputs.frames.close()
         reflections = int(sim.solver.wall_reflections.numpy()[0])
-        h5.set_attrs(status=status, steps=st.step, wall_time_s=wall, particles_outside=outside,
-                     wall_reflections=reflections)
-        h5.close()
+        outputs.h5.set_attrs(status=status, steps=st.step, wall_time_s=wall(), particles_outside=outside,
+                             wall_reflections=reflections)
+        outputs.h5.close()
 
     result = RunResult(out_dir=out_dir, status=status, steps=st.step, sim_time=st.time,
-                       wall_time_s=wall, compile_time_s=compile_time, particle_count=sim.model.n_fluid,
+                       wall_time_s=wall(), compile_time_s=compile_time, particle_count=sim.model.n_fluid,
                        particles_outside=outside, wall_reflections=reflections, evaluations=sim.evaluations)
     if status != "completed":
+        hint = " Continue it with `warpsph resume " + str(out_dir) + "`." if (out_dir / "checkpoint.h5").exists() else ""
         raise RunStopped(f"{message} at t = {st.time:.6g} s (step {st.step}); the files written so far "
-                         f"are valid: {out_dir / 'run.h5'}, {out_dir / 'probes.csv'}", result)
+                         f"are valid: {out_dir / 'run.h5'}, {out_dir / 'probes.csv'}.{hint}", result)
     return result

@@ -57,3 +57,55 @@ class Simulation:
             raise BlowUpError(f"{report['density_out_of_range']} particles have a density outside "
                               f"[0.5, 2] x rho0")
         return report
+
+
+CHECKPOINT_ARRAYS = ("x", "v", "rho", "v_prev", "rho_prev")
+
+
+def save_checkpoint(sim: Simulation, path, extra: dict) -> None:
+    """Everything needed to continue exactly: particle arrays, body state, clock, step count,
+    dt history, integrator bookkeeping, counters; written to a temporary file and renamed, so a
+    crash while writing leaves the previous checkpoint intact."""
+    import json
+    import os
+    from pathlib import Path
+
+    import h5py
+
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    st = sim.state
+    with h5py.File(tmp, "w") as f:
+        for name in CHECKPOINT_ARRAYS:
+            arr = getattr(st, name)
+            if arr is not None:
+                f[name] = arr.numpy()
+        if st.body is not None:
+            f["body_pos"] = st.body.pos.numpy()
+            f["body_vel"] = st.body.vel.numpy()
+        f["wall_reflections"] = sim.solver.wall_reflections.numpy()
+        f.attrs.update(time=st.time, step=st.step, dt_prev=st.dt_prev, history=json.dumps(st.history),
+                       evaluations=sim.evaluations, extra=json.dumps(extra))
+    os.replace(tmp, path)
+
+
+def load_checkpoint(sim: Simulation, path) -> dict:
+    import json
+
+    import h5py
+
+    st = sim.state
+    with h5py.File(path, "r") as f:
+        for name in CHECKPOINT_ARRAYS:
+            if name in f and getattr(st, name) is not None:
+                getattr(st, name).assign(f[name][()])
+        if st.body is not None:
+            st.body.pos.assign(f["body_pos"][()])
+            st.body.vel.assign(f["body_vel"][()])
+        sim.solver.wall_reflections.assign(f["wall_reflections"][()])
+        st.time = float(f.attrs["time"])
+        st.step = int(f.attrs["step"])
+        st.dt_prev = float(f.attrs["dt_prev"])
+        st.history = json.loads(f.attrs["history"])
+        sim.evaluations = int(f.attrs["evaluations"])
+        return json.loads(f.attrs["extra"])

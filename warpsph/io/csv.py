@@ -18,3 +18,12 @@ class ProbeCsv:
         rows = np.column_stack([np.asarray(times), np.asarray(values).reshape(len(times), -1)])
         with self.path.open("a") as f:
             np.savetxt(f, rows, delimiter=",", fmt="%.9g")
+
+    @classmethod
+    def reopen(cls, path: str | Path, n_samples: int) -> "ProbeCsv":
+        """Continue a probes.csv (resume): keep the header and the first n_samples rows."""
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        lines = self.path.read_text().splitlines(keepends=True)
+        self.path.write_text("".join(lines[: 1 + n_samples]))
+        return self

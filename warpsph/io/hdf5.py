@@ -16,6 +16,36 @@ class RunFile:
     `compile_time_s`, `status`. Datasets are extendable and flushed at every output interval, so
     an interrupted run keeps every sample taken so far."""
 
+    @classmethod
+    def reopen(cls, path: str | Path, n_samples: int, n_frames: int) -> "RunFile":
+        """Continue a run file (resume): series are cut back to n_samples, frames to n_frames."""
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        self.file = h5py.File(self.path, "a")
+        g = self.file["probes"]
+        self.probe_names = [k for k in g if k != "time"]
+        self._datasets = [g["time"]] + [g[k] for k in self.probe_names]
+        for ds in self._datasets:
+            ds.resize((n_samples,))
+        if "body" in self.file:
+            self.body_names = list(self.file["body"])
+            for name in self.body_names:
+                b = self.file["body"][name]
+                for key in ("time", *self.BODY_SERIES, "face_pressure", "wall_pressure"):
+                    b[key].resize((n_samples, *b[key].shape[1:]))
+        frames = self.file.get("frames")
+        if frames is not None:
+            for key in list(frames):
+                if int(key) >= n_frames:
+                    del frames[key]
+            frames.attrs["count"] = len(frames)
+        self.file.attrs["status"] = "running"
+        return self
+
+    def restore_body_masks(self, monitor) -> None:
+        self._body_mask = [monitor.face_body == k for k in range(len(self.body_names))]
+        self._bin_mask = [monitor.bin_body == k for k in range(len(self.body_names))]
+
     def __init__(self, path: str | Path, scene_json: str, particle_count: int, probe_names, units: dict):
         self.path = Path(path)
         self.file = h5py.File(self.path, "w")

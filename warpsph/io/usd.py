@@ -351,6 +351,57 @@ class UsdRunWriter:
         # Written once so the file is a valid, openable stage before the first frame.
         self.save()
 
+    @classmethod
+    def reopen(cls, path: str | Path, keep_frames: int) -> "UsdRunWriter":
+        """Continue a stage written by this class (a resumed run): frames >= keep_frames are
+        removed, writing continues at frame keep_frames."""
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        stage = Usd.Stage.Open(str(self.path))
+        if stage is None or not stage.GetPrimAtPath(_FLUID).IsValid():
+            raise FileNotFoundError(f"{self.path} is not a warpsph USD stage")
+        data = stage.GetRootLayer().customLayerData.get("warpsph", {})
+        self._stage = stage
+        self.fps = float(stage.GetTimeCodesPerSecond())
+        self.particle_diameter = float(data.get("particleDiameter", 1.0))
+        self.pressure_range = tuple(float(v) for v in data.get("pressureRange", (0.0, 1.0)))
+        self.slab_depth = float(data.get("slabDepth", 0.1))
+        self._is_crate = self.path.suffix.lower() in (".usdc", ".usd")
+        self._stale_bytes = 0
+        pts = UsdGeom.Points(stage.GetPrimAtPath(_FLUID))
+        primvars = UsdGeom.PrimvarsAPI(pts)
+        self._points_attr = pts.GetPointsAttr()
+        self._velocities_attr = pts.GetVelocitiesAttr()
+        self._extent_attr = pts.GetExtentAttr()
+        self._color_pv = pts.GetDisplayColorPrimvar()
+        self._pressure_pv = primvars.GetPrimvar("pressure")
+        self._density_pv = primvars.GetPrimvar("density")
+        self._velocity_pv = primvars.GetPrimvar("velocity")
+        self._time_attr = pts.GetPrim().GetAttribute(_TIME_ATTR)
+        self._bodies, self._body_ops = {}, {}
+        bodies = stage.GetPrimAtPath(_BODIES)
+        animated = [self._points_attr, self._velocities_attr, self._extent_attr, self._color_pv.GetAttr(),
+                    self._pressure_pv.GetAttr(), self._density_pv.GetAttr(), self._velocity_pv.GetAttr(),
+                    self._time_attr]
+        if bodies.IsValid():
+            for prim in bodies.GetChildren():
+                ops = UsdGeom.Xformable(prim).GetOrderedXformOps()
+                self._bodies[prim.GetName()] = prim
+                self._body_ops[prim.GetName()] = (ops[0], ops[1])
+                animated += [op.GetAttr() for op in ops[:2]]
+        with Sdf.ChangeBlock():
+            for attr in animated:
+                for code in attr.GetTimeSamples():
+                    if code >= keep_frames:
+                        attr.ClearAtTime(code)
+        self._frames = set(range(int(keep_frames)))
+        self._first_frame = 0 if keep_frames > 0 else None
+        self._last_frame = int(keep_frames) - 1 if keep_frames > 0 else None
+        if keep_frames > 0:
+            stage.SetEndTimeCode(self._last_frame)
+        self.save()
+        return self
+
     # ---------------------------------------------------------------- setup
     def _set_stage_metadata(self) -> None:
         stage = self._stage
