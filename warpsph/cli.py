@@ -45,7 +45,8 @@ def _load(path: Path, resolution, t_end, sets) -> "Scene":
         _fail(str(exc))
 
 
-def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool, usd: bool = True):
+def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool, usd: bool = True,
+         plots: bool = False):
     from .runner import RunStopped, run
 
     device = _resolve_device(device)
@@ -65,6 +66,14 @@ def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool, 
                   f"{result.particle_steps_per_s:.3g} particle-steps/s, "
                   f"{result.particles_outside} particles outside the tank, {result.wall_reflections} wall "
                   f"reflections; files in {result.out_dir}")
+    if plots:
+        from .report import plot_run
+
+        try:
+            paths = plot_run(result.out_dir)
+            console.print(f"plots: {len(paths)} PNGs in {result.out_dir}")
+        except ImportError:
+            console.print("no plots: matplotlib is not installed (python -m pip install '.[plot]')")
     return result
 
 
@@ -76,6 +85,7 @@ SET = typer.Option(None, "--set", help="override a scene field, KEY=VALUE (repea
 QUIET = typer.Option(False, "--quiet", "-q", help="no progress bar")
 OVERWRITE = typer.Option(False, "--overwrite", help="replace an existing output directory")
 USD = typer.Option(True, "--usd/--no-usd", help="write run.usdc (time-sampled particles and bodies)")
+PLOTS = typer.Option(True, "--plots/--no-plots", help="write PNGs of the probe and body series at the end")
 
 
 @app.command("list")
@@ -92,22 +102,22 @@ def list_scenes():
 def run_named_scene(name: str = typer.Argument(..., help="a named scene (see `warpsph list`)"),
                     resolution: Optional[float] = RESOLUTION, t_end: Optional[float] = T_END,
                     out: Optional[Path] = OUT, device: str = DEVICE, set_: Optional[List[str]] = SET,
-                    quiet: bool = QUIET, overwrite: bool = OVERWRITE, usd: bool = USD):
+                    quiet: bool = QUIET, overwrite: bool = OVERWRITE, usd: bool = USD, plots: bool = PLOTS):
     """Run a named scene."""
     try:
         path = scene_path(name)
     except KeyError:
         _fail(f"no scene named {name!r}; named scenes: {', '.join(scene_names())}")
-    _run(_load(path, resolution, t_end, set_), out, device, quiet, overwrite, usd)
+    _run(_load(path, resolution, t_end, set_), out, device, quiet, overwrite, usd, plots)
 
 
 @app.command("run")
 def run_scene_file(file: Path = typer.Argument(..., help="a scene TOML file"),
                    resolution: Optional[float] = RESOLUTION, t_end: Optional[float] = T_END,
                    out: Optional[Path] = OUT, device: str = DEVICE, set_: Optional[List[str]] = SET,
-                   quiet: bool = QUIET, overwrite: bool = OVERWRITE, usd: bool = USD):
+                   quiet: bool = QUIET, overwrite: bool = OVERWRITE, usd: bool = USD, plots: bool = PLOTS):
     """Run a scene file."""
-    _run(_load(file, resolution, t_end, set_), out, device, quiet, overwrite, usd)
+    _run(_load(file, resolution, t_end, set_), out, device, quiet, overwrite, usd, plots)
 
 
 @app.command("resume")
