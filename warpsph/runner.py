@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import json
+import signal
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -142,6 +144,36 @@ class FrameWriter:
             self.usd.close()
 
 
+class _StopOnSignal:
+    """Ctrl-C (SIGINT) and SIGTERM stop the run at the end of the current step: a signal landing
+    inside a kernel launch on a worker thread could otherwise leave Warp mid-call. A second Ctrl-C
+    interrupts at once."""
+
+    def __init__(self):
+        self.requested = None
+        self._previous = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        if self.requested is not None and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        self.requested = signal.Signals(signum).name
+
+    def check(self):
+        if self.requested is not None:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        return False
+
+
 class _Outputs:
     """The files of a run and their cadence: probe samples (flushed every output interval), frames
     (HDF5 and USD) and checkpoints (every run.checkpoint_every frames)."""
@@ -260,9 +292,11 @@ def _loop(sim, outputs: _Outputs, progress: bool, compile_time: float, next_flus
         return {"next_flush": next_flush, "wall_time_s": wall(), "outside": outside}
 
     reporter = _Progress(run_cfg.t_end, scene.name) if progress else _Quiet()
+    stop = _StopOnSignal()
     try:
-        with reporter:
+        with reporter, stop:
             while st.time < run_cfg.t_end:
+                stop.check()
                 dt = sim.advance()
                 if st.step % run_cfg.probe_every == 0:
                     outputs.sample()
