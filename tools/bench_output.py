@@ -9,13 +9,13 @@ Writes tools/results/bench_output.csv and .md.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from tables import write_table
 from warpsph.config import load_scene_file
 from warpsph.io.hdf5 import read_probes
 from warpsph.runner import run
@@ -53,17 +53,7 @@ def main(argv=None):
     base = rows[0]["wall_s"]
     for r in rows:
         r["overhead_pct"] = round(100 * (r["wall_s"] / base - 1), 1)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    with open(RESULTS / "bench_output.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    with open(RESULTS / "bench_output.md", "w") as fh:
-        keys = list(rows[0])
-        fh.write("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n")
-        for r in rows:
-            fh.write("| " + " | ".join(str(r[k]) for k in keys) + " |\n")
-    print(f"wrote {RESULTS / 'bench_output.csv'}")
+    write_table(rows, RESULTS / "bench_output")
     return 0
 
 

@@ -12,7 +12,6 @@ Writes tools/results/bench_tank.csv and .md (or --out DIR).
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import sys
 import tempfile
@@ -20,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tables import write_table
 from warpsph.config import load_scene_file
 from warpsph.initial import eos_hydrostatic_pressure
 from warpsph.io.hdf5 import read_probes
@@ -82,16 +82,7 @@ def main(argv=None):
                    "particles_outside": outside}
             rows.append(row)
             print(" | ".join(f"{k}={v}" for k, v in row.items()), flush=True)
-    with open(args.out / "bench_tank.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    with open(args.out / "bench_tank.md", "w") as fh:
-        keys = list(rows[0])
-        fh.write("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n")
-        for r in rows:
-            fh.write("| " + " | ".join(str(r[k]) for k in keys) + " |\n")
-    print(f"wrote {args.out / 'bench_tank.csv'} and {args.out / 'bench_tank.md'}")
+    write_table(rows, args.out / "bench_tank")
     return 0
 
 

@@ -10,11 +10,11 @@ tools/results/convergence_<scenes>.csv and .md. A run already complete in --work
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import sys
 from pathlib import Path
 
+from tables import write_table
 from warpsph.config import load_scene_file
 from warpsph.io.hdf5 import read_probes
 from warpsph.runner import run
@@ -78,18 +78,7 @@ def main(argv=None):
             row.update({k: (round(v, 4) if isinstance(v, float) else v) for k, v in headline(name, metrics).items()})
             rows.append(row)
             print(json.dumps(row), flush=True)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    stem = RESULTS / f"convergence_{'_'.join(args.scenes)}{args.tag}"
-    keys = list(dict.fromkeys(k for r in rows for k in r))
-    with open(f"{stem}.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
-    with open(f"{stem}.md", "w") as fh:
-        fh.write("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n")
-        for r in rows:
-            fh.write("| " + " | ".join(str(r.get(k, "")) for k in keys) + " |\n")
-    print(f"wrote {stem}.csv and {stem}.md")
+    write_table(rows, RESULTS / f"convergence_{'_'.join(args.scenes)}{args.tag}")
     return 0
 
 
