@@ -46,7 +46,8 @@ def headline(name: str, metrics: dict) -> dict:
         out["force_pressure_over_momentum"] = metrics["force_pressure_over_momentum"]
         return out
     cs = metrics["constant_speed"]
-    return {"Cp_max": cs["Cp_max_observed"], "Cp_ratio_to_Wagner": cs["Cp_ratio_to_Wagner"],
+    return {"Cp_peak_median": cs["Cp_peak_median"], "Cp_ratio_to_Wagner": cs["Cp_peak_median_ratio_to_Wagner"],
+            "peak_s_over_Wagner": cs["peak_position_over_Wagner_median"], "Cp_max_any": cs["Cp_max_observed"],
             "F_coefficient": cs["force_coefficient_measured"], "between_vK_and_Wagner": cs["between_von_karman_and_Wagner"],
             "force_pressure_over_momentum": metrics["force_pressure_over_momentum"]}
 

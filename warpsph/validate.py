@@ -79,8 +79,14 @@ def validate_dambreak_square(data: dict, run_dir: Path, plots: bool) -> tuple[di
 
 
 PAPER_P2_PEAK_KPA = 38.0  # Veen & Gourlay Fig. 6b: SPH and Whelan (2004) both ~38 kPa at P2 (15 deg)
-ACCEL_FILTER_S = 1.0e-3  # acceleration averaged over 1 ms before peak-picking (acoustic ringing)
-PRESSURE_FILTER_S = 0.5e-3  # wall pressures averaged over 0.5 ms before peak-picking
+# The weakly compressible model rings at the acoustic frequencies of the wetted region and of the
+# tank (periods of 2-5 ms here; the paper's Fig. 4 shows the same), while momentum theory's
+# deceleration varies over the slam (10-50 ms): the body acceleration is averaged over 5 ms before
+# its peak is picked (the unfiltered peak is reported beside it).
+ACCEL_FILTER_S = 5.0e-3
+# Wall pressures are averaged over 0.5 ms (a spray root crosses one dx in about that time at
+# 100 /m, so a longer average would flatten the physical peak).
+PRESSURE_FILTER_S = 0.5e-3
 
 
 def _moving_average(t, v, width):
@@ -134,7 +140,7 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
         metrics["free_drop"] = fd
         ok_a = abs(fd["peak_deceleration_rel_error"]) <= 0.2
         ok_t = abs(fd["t_peak_rel_error"]) <= 0.2
-        rows.append(("peak deceleration [m/s^2] (1 ms average) vs momentum theory", f"{fd['peak_deceleration_theory']:.2f}",
+        rows.append(("peak deceleration [m/s^2] (5 ms average) vs momentum theory", f"{fd['peak_deceleration_theory']:.2f}",
                      f"{fd['peak_deceleration_sim']:.2f}", f"{fd['peak_deceleration_rel_error']:+.3f} (rel)",
                      "pass" if ok_a else "FAIL"))
         rows.append(("time of peak after impact [s]", f"{fd['t_peak_theory']:.4f}", f"{fd['t_peak_sim']:.4f}",
@@ -167,22 +173,37 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
         series = {f"wall_s{s:.3f}": (float(s), profile[:, k]) for k, s in enumerate(s_bins)}
         cs = constant_speed_metrics(t, body["force"][:, 1], series, beta, V, rho, t_imp, beam=beam)
         cs["pressure_filter_s"] = PRESSURE_FILTER_S
-        # where along the face the peak sits, against Wagner's spray root s = c / cos(beta)
+        # Constant-speed entry is self-similar: Wagner's peak Cp is the same at every instant, and
+        # the peak sits at the spray root s = c / cos(beta), c proportional to t. So the peak of the
+        # pressure profile is taken at every sample and its median over the window where c is
+        # 0.2-0.9 of the half-beam is the estimate (robust to acoustic spikes); the maximum over
+        # bins and times (above) is reported too.
         from .theory.wedge import wagner_constant_speed
 
-        k = list(series).index(cs["Cp_max_sensor"])
+        tau = t - t_imp
+        wag = wagner_constant_speed(beta, V, np.maximum(tau, 1e-9), rho)
+        window = (tau > 0) & (wag.c >= 0.2 * 0.5 * beam) & (wag.c <= 0.9 * 0.5 * beam)
+        q = 0.5 * rho * V * V
+        k_peak = np.argmax(profile[window], axis=1)
+        cp_t = profile[window][np.arange(k_peak.size), k_peak] / q
+        s_ratio = s_bins[k_peak] / np.asarray(wag.s_peak)[window]
+        cs["Cp_peak_median"] = float(np.median(cp_t))
+        cs["Cp_peak_p10_p90"] = [float(np.percentile(cp_t, 10)), float(np.percentile(cp_t, 90))]
+        cs["Cp_peak_median_ratio_to_Wagner"] = cs["Cp_peak_median"] / cs["Cp_max_Wagner"]
+        cs["peak_position_over_Wagner_median"] = float(np.median(s_ratio))
         t_peak = cs["sensors"][cs["Cp_max_sensor"]]["t_peak_after_impact"]
-        s_root = float(wagner_constant_speed(beta, V, t_peak, rho).s_peak)
-        cs["peak_position_s"] = float(s_bins[k])
-        cs["peak_position_Wagner_s"] = s_root
+        cs["peak_position_s"] = float(s_bins[list(series).index(cs["Cp_max_sensor"])])
         cs["peak_time_after_impact"] = t_peak
         metrics["constant_speed"] = cs
-        ok_cp = abs(cs["Cp_ratio_to_Wagner"] - 1) <= 0.2
-        rows.append(("peak Cp on face 0 (wall pressure, 0.5 ms average) vs Wagner", f"{cs['Cp_max_Wagner']:.2f}",
-                     f"{cs['Cp_max_observed']:.2f}",
-                     f"{cs['Cp_ratio_to_Wagner'] - 1:+.3f} (rel)", "pass" if ok_cp else "FAIL"))
-        rows.append((f"its position s [m] at {t_peak * 1e3:.1f} ms vs Wagner's spray root c/cos(beta)", f"{s_root:.3f}",
-                     f"{cs['peak_position_s']:.3f}", "-", "-"))
+        ok_cp = abs(cs["Cp_peak_median_ratio_to_Wagner"] - 1) <= 0.2
+        lo, hi = cs["Cp_peak_p10_p90"]
+        rows.append((f"peak Cp of the face-0 profile, median over the self-similar phase (10-90 %: {lo:.1f}-{hi:.1f})",
+                     f"{cs['Cp_max_Wagner']:.2f}", f"{cs['Cp_peak_median']:.2f}",
+                     f"{cs['Cp_peak_median_ratio_to_Wagner'] - 1:+.3f} (rel)", "pass" if ok_cp else "FAIL"))
+        rows.append(("its position s / Wagner's spray root c/cos(beta), median", "1", 
+                     f"{cs['peak_position_over_Wagner_median']:.3f}", "-", "-"))
+        rows.append(("largest Cp on face 0 (any bin, any time)", "-", f"{cs['Cp_max_observed']:.2f}",
+                     f"at s = {cs['peak_position_s']:.3f} m, {t_peak * 1e3:.1f} ms", "-"))
         rows.append((f"F/(rho V^3 t) (c in 0.2-0.9 of B/2): von Karman {cs['force_coefficient_von_Karman']:.1f}, "
                      f"Wagner {cs['force_coefficient_Wagner']:.1f}", "between", f"{cs['force_coefficient_measured']:.1f}",
                      "-", "pass" if cs["between_von_karman_and_Wagner"] else "FAIL"))

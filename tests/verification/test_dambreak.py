@@ -1,0 +1,62 @@
+"""Dam break at coarse resolution: initial pressure, monotonic front, validate command."""
+import json
+
+import numpy as np
+from typer.testing import CliRunner
+
+from warpsph.cli import app
+from warpsph.config import load_scene_file
+from warpsph.initial import initial_fluid
+from warpsph.scenes import scene_path
+from warpsph.simulation import Simulation
+from warpsph.theory.dambreak import dam_break_initial_pressure
+
+
+def test_initial_pressure_is_free_on_the_faces_and_near_hydrostatic_at_the_back_wall():
+    scene = load_scene_file(scene_path("dambreak"), ["numerics.resolution=40"])
+    dx = 1.0 / scene.numerics.resolution
+    x, p, rho, m = initial_fluid(scene, dx)
+    H, L, rho0, g = scene.fluid.depth, scene.fluid.width, 1000.0, 9.81
+    top = x[:, 1] > H - dx
+    face = x[:, 0] > L - dx
+    # the outermost particles sit dx/2 inside the free faces: P there is O(rho g dx/2), not rho g H
+    assert p[top].max() < rho0 * g * dx
+    # (largest at the foot of the face, where the pressure gradient is steepest: 0.036 rho g H here)
+    assert p[face].max() < 0.05 * rho0 * g * H
+    # at the back wall the Laplace solution is the hydrostatic pressure less the lowest mode
+    wall = x[:, 0] < dx
+    np.testing.assert_allclose(p[wall], dam_break_initial_pressure(x[wall, 0], x[wall, 1], L, H, rho0, g))
+    hydro = rho0 * g * (H - x[wall, 1])
+    assert np.all(p[wall] <= hydro + 1e-9) and np.all(p[wall] > 0.9 * hydro - 0.01 * rho0 * g * H)
+    # masses follow the initial density (m = rho dx^2): the first re-initialisation keeps the field
+    np.testing.assert_allclose(m, rho * dx * dx)
+
+
+def test_front_advances_monotonically():
+    scene = load_scene_file(scene_path("dambreak_square"), ["numerics.resolution=20"])
+    sim = Simulation(scene)
+    t_end = 2.0 * np.sqrt(scene.fluid.depth / 9.81)
+    fronts = []
+    while sim.state.time < t_end:
+        sim.advance()
+        if sim.state.step % 20 == 0:
+            fronts.append(sim.sample_probes()[sim.probes.names.index("front_x")])
+    fronts = np.array(fronts)
+    assert np.all(np.diff(fronts) >= -1e-6), np.diff(fronts).min()
+    assert fronts[-1] > 1.5 * scene.fluid.width  # it has moved by half a column width at least
+
+
+def test_validate_writes_metrics_and_names_missing_reference(tmp_path, monkeypatch):
+    out = tmp_path / "dbs"
+    runner = CliRunner()
+    res = runner.invoke(app, ["validate", "dambreak_square", "-r", "10", "--t-end", "1.1", "--out", str(out), "-q"])
+    assert res.exit_code == 0, res.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["front"]["primary"]["rms_rel_Z_shifted"] >= 0 and "run" in metrics
+    assert (out / "martin_moyce.png").stat().st_size > 1000
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    monkeypatch.setenv("WARPSPH_REFERENCE", str(empty))
+    res = runner.invoke(app, ["validate", "dambreak_square", "--out", str(out)])
+    assert res.exit_code == 2 and "reference data missing" in res.output and "mm1952" in res.output
+    assert "Traceback" not in res.output
