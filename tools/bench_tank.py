@@ -17,7 +17,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
 
 from tables import write_table
 from warpsph.config import load_scene_file

@@ -27,7 +27,7 @@ RESULTS = Path(__file__).parent / "results"
 def headline(name: str, metrics: dict) -> dict:
     """The few numbers per scene that the issues judge by."""
     if name == "dambreak":
-        out = {f"first_impact_tstar_err_vs_buchner": metrics["first_impact_tstar"]["buchner2002"]["error"],
+        out = {"first_impact_tstar_err_vs_buchner": metrics["first_impact_tstar"]["buchner2002"]["error"],
                "first_peak_Pstar": metrics["first_peak_Pstar"]["buchner2002"]["simulated"],
                "first_peak_rel_err": metrics["first_peak_Pstar"]["buchner2002"]["error"],
                "plateau_Pstar": metrics["plateau_mean_Pstar"]["buchner2002"]["simulated"],

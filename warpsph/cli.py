@@ -33,7 +33,7 @@ def _resolve_device(device: str) -> str:
     return name
 
 
-def _load(path: Path, resolution, t_end, sets) -> "Scene":
+def _load(path: Path, resolution, t_end, sets):
     overrides = list(sets or [])
     if resolution is not None:
         overrides.append(f"numerics.resolution={resolution}")

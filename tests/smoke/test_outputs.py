@@ -1,5 +1,4 @@
 """Output files: USD stage against the HDF5 frames, --no-usd, interrupted runs, inspect/plot/snapshot."""
-import os
 import signal
 import subprocess
 import sys

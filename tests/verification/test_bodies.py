@@ -70,7 +70,6 @@ def test_half_and_full_domain_agree_on_the_slamming_force(name):
         scene = load_scene_file(scene_path(name), ["numerics.resolution=40", f"parameters.half={half}",
                                                    "parameters.after_impact=0.02"])
         sim = Simulation(scene)
-        t_imp = None
         forces = []
         while sim.state.time < scene.run.t_end:
             sim.advance()
