@@ -103,9 +103,10 @@ def _sensor_points(p):
 
 
 class BodyMonitor:
-    """What is measured on the bodies, from the current state: sensor pressures, the pressure
-    profile along every face and its integral (the cross-check of the momentum-exchange force),
-    and the body kinematics."""
+    """What is measured on the bodies: sensor pressures and the wall-pressure profile (from the
+    force exchanged with the ghosts in the last evaluation), the Shepard pressure profile along
+    every face and its integral (the cross-check of the momentum-exchange force), and the body
+    kinematics. `sensor_local` is each sensor's position in the body frame."""
 
     def __init__(self, model):
         from .bodies import faces_of
@@ -135,7 +136,7 @@ class BodyMonitor:
         # wall-pressure bins (kernels/rates.py): which face, centre s, normal of each bin
         from .bodies import face_bins
 
-        first, counts, total = face_bins(geom, model.dx)
+        first, counts, _total = face_bins(geom, model.dx)
         self.bin_face = np.repeat(np.arange(len(counts)), counts)
         self.bin_s = np.concatenate([(np.arange(c) + 0.5) * model.dx for c in counts])
         normals = np.concatenate([faces_of(v)[2] for v in geom.vertices])
@@ -154,7 +155,7 @@ class BodyMonitor:
         self.sensor_body = np.array(self.sensor_body, dtype=int)
         self.face_index = np.array(self.face_index)
         self.face_s = np.array(self.face_s)
-        n_points = len(self.sensor_local) + len(self.face_local)
+        n_points = len(self.face_local)
         self._points = wp.zeros(n_points, dtype=wp.vec3, device=dev)
         self._pressure = wp.zeros(n_points, dtype=float, device=dev)
         self._coverage = wp.zeros(n_points, dtype=float, device=dev)
@@ -181,16 +182,13 @@ class BodyMonitor:
         is kept in self.last."""
         m = self.model
         pos = state.body.pos.numpy().astype(np.float64)
-        world = np.concatenate([self.sensor_local + pos[self.sensor_body], self.face_local + pos[self.face_body]])
-        pts = np.zeros((len(world), 3), dtype=np.float32)
-        pts[:, :2] = world
+        face_world = self.face_local + pos[self.face_body]
+        pts = np.zeros((len(face_world), 3), dtype=np.float32)
+        pts[:, :2] = face_world
         self._points.assign(pts)
-        wp.launch(self._shepard, dim=len(world), inputs=[solver.nb, self._points, m.h, m.radius, self._pressure,
-                                                           self._coverage], device=m.device)
-        p = self._pressure.numpy().astype(np.float64)
-        n_s = len(self.sensor_local)
-        face_p = p[n_s:]
-        face_world = world[n_s:]
+        wp.launch(self._shepard, dim=len(face_world), inputs=[solver.nb, self._points, m.h, m.radius,
+                                                                self._pressure, self._coverage], device=m.device)
+        face_p = self._pressure.numpy().astype(np.float64)
         # pressure integral F = -sum p n ds over the faces inside the domain (x >= 0 with a symmetry
         # plane, then doubled for y like the momentum-exchange force)
         inside = face_world[:, 0] >= 0.0 if m.scene.tank.symmetric else np.ones(len(face_p), dtype=bool)
