@@ -15,8 +15,8 @@ u_g = u_a - 2((u_a - u_w) . n) n.
 """
 import warp as wp
 
-from .eos import TaitEOS, tait_density
-from .ghosts import emit_ghost, reflect_velocity
+from .eos import TaitEOS
+from .ghosts import emit_ghost, ghost_state_func, reflect_velocity
 from .neighbours import NeighbourSet, planar
 
 BISECTOR_TOLERANCE = wp.constant(1.0e-5)  # m
@@ -47,6 +47,7 @@ _CACHE = {}
 def body_ghost_kernel(hydrostatic: bool):
     if hydrostatic in _CACHE:
         return _CACHE[hydrostatic]
+    ghost_state = ghost_state_func(hydrostatic)
 
     @wp.kernel(module="unique")
     def mirror_fluid_about_bodies(
@@ -90,14 +91,9 @@ def body_ghost_kernel(hydrostatic: bool):
                         if wp.dot(xg - (origin + faces.p0[j2]), faces.normal[j2]) >= 0.0:
                             own = 0
                     if own == 1:
-                        p_a = nb.p[a]
-                        rho_g = float(nb.rho[a])
-                        p_g = float(p_a)
-                        if wp.static(hydrostatic):
-                            p_g = p_a + eos.rho0 * wp.dot(gravity, xg - xa)
-                            rho_g = tait_density(eos, p_g)
+                        state = wp.static(ghost_state)(eos, gravity, xa, xg, nb.rho[a], nb.p[a])
                         vg = reflect_velocity(nb.v[a], body_vel[k], n)
-                        emit_ghost(nb, counter, first_slot, capacity, xg, vg, rho_g, p_g, nb.m[a], k, f)
+                        emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], nb.m[a], k, f)
 
     _CACHE[hydrostatic] = mirror_fluid_about_bodies
     return mirror_fluid_about_bodies

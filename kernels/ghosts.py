@@ -50,6 +50,23 @@ def reflect_velocity(u: wp.vec2, u_wall: wp.vec2, n: wp.vec2) -> wp.vec2:
 
 
 _CACHE = {}
+_STATE_FUNCS = {}
+
+
+def ghost_state_func(hydrostatic: bool):
+    """wp.func (eos, g, x_a, x_g, rho_a, P_a) -> (rho_g, P_g) of the chosen ghost-pressure variant."""
+    if hydrostatic in _STATE_FUNCS:
+        return _STATE_FUNCS[hydrostatic]
+
+    @wp.func
+    def ghost_state(eos: TaitEOS, gravity: wp.vec2, xa: wp.vec2, xg: wp.vec2, rho_a: float, p_a: float):
+        if wp.static(hydrostatic):
+            p_g = p_a + eos.rho0 * wp.dot(gravity, xg - xa)
+            return wp.vec2(tait_density(eos, p_g), p_g)
+        return wp.vec2(rho_a, p_a)
+
+    _STATE_FUNCS[hydrostatic] = ghost_state
+    return ghost_state
 
 
 def wall_ghost_kernel(hydrostatic: bool):
@@ -59,13 +76,7 @@ def wall_ghost_kernel(hydrostatic: bool):
     its source (fluid images are wall ghosts, body-ghost images stay with their body)."""
     if hydrostatic in _CACHE:
         return _CACHE[hydrostatic]
-
-    @wp.func
-    def ghost_state(eos: TaitEOS, gravity: wp.vec2, xa: wp.vec2, xg: wp.vec2, rho_a: float, p_a: float):
-        if wp.static(hydrostatic):
-            p_g = p_a + eos.rho0 * wp.dot(gravity, xg - xa)
-            return wp.vec2(tait_density(eos, p_g), p_g)
-        return wp.vec2(rho_a, p_a)
+    ghost_state = ghost_state_func(hydrostatic)
 
     @wp.kernel(module="unique")
     def mirror_fluid_about_walls(
