@@ -100,7 +100,10 @@ def main(argv=None):
         if r["code"].startswith("warpsph"):
             same = [p for p in peers if p["threads"] == r["threads"]]
             if same:
-                r["speed_ratio_vs_pysph"] = round(r["particle_steps_per_s"] / same[0]["particle_steps_per_s"], 3)
+                # PySPH counts its wall particles in particle-steps and warpsph only fluid, so the
+                # like-for-like figure is the wall time of the same case (same dx, same t_end)
+                r["pysph_wall_over_warpsph_wall"] = round(same[0]["wall_s"] / r["wall_s"], 3)
+                r["particle_steps_ratio_vs_pysph"] = round(r["particle_steps_per_s"] / same[0]["particle_steps_per_s"], 3)
     write_table(rows, RESULTS / "bench_peer")
     return 0
 
