@@ -27,8 +27,8 @@ def mls_density_kernel(smoothing):
 
     @wp.kernel(module="unique")
     def mls_density(nb: NeighbourSet, h: float, radius: float,
-                    rho_out: wp.array(dtype=float), used_shepard: wp.array(dtype=int)):
-        a = wp.tid()
+                    rho_out: wp.array(dtype=float), used_shepard: wp.array(dtype=int), first: int):
+        a = wp.tid() + first  # launches may cover a slice of the fluid (one per CPU thread)
         xa = nb.x[a]
         moment = wp.mat33(0.0)
         s = wp.vec3(0.0)

@@ -75,7 +75,8 @@ class Solver:
 
         self._allocate_neighbours(self._ghost_estimate())
         # Warp's CPU launches run on one thread and release the GIL, so the neighbour pass is split
-        # over threads in disjoint particle ranges (every particle writes only its own rates).
+        # over threads in disjoint particle ranges (every particle writes only its own rates; the
+        # same for the MLS re-initialisation).
         threads = model.scene.numerics.cpu_threads if wp.get_device(dev).is_cpu else 1
         self.slices = _slices(n, threads)
         self.pool = ThreadPoolExecutor(len(self.slices)) if len(self.slices) > 1 else None
@@ -195,8 +196,7 @@ class Solver:
         """MLS density re-initialisation in place; returns how many particles fell back to Shepard."""
         m = self.model
         self.build_neighbours(x, v, rho, body)
-        wp.launch(self.mls_kernel, dim=self.n_fluid,
-                  inputs=[self.nb, m.h, m.radius, self.rho_scratch, self.used_shepard], device=m.device)
+        self._launch_sliced(self.mls_kernel, [self.nb, m.h, m.radius, self.rho_scratch, self.used_shepard])
         wp.copy(rho, self.rho_scratch)
         return int(self.used_shepard.numpy().sum())
 

@@ -15,7 +15,7 @@ def _mls(x, rho, m, h, name="gaussian"):
     nb, grid = neighbour_set(x, rho=rho, m=m, radius=radius)
     out = wp.zeros(len(x), dtype=float)
     shep = wp.zeros(len(x), dtype=int)
-    wp.launch(mls_density_kernel(sm), dim=len(x), inputs=[nb, h, radius, out, shep])
+    wp.launch(mls_density_kernel(sm), dim=len(x), inputs=[nb, h, radius, out, shep, 0])
     return out.numpy().astype(np.float64), shep.numpy()
 
 
