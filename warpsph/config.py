@@ -53,6 +53,7 @@ class FluidSpec:
     gamma: float = spec(7.0, lo=1.0, doc="Tait exponent (eq. 9)")
     initial_pressure: str = spec("hydrostatic", choices=("hydrostatic", "dam_break"),
                                  doc="hydrostatic, or the Laplace solution with a free vertical face")
+    jitter: float = spec(0.0, lo=0.0, hi=0.4, doc="random displacement of the lattice, fraction of dx (stress tests)")
 
 
 @dataclass(kw_only=True)

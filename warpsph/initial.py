@@ -42,6 +42,8 @@ def initial_fluid(scene: Scene, dx: float):
     re-initialisation reproduces the initial hydrostatic field instead of wiping it out)."""
     f = scene.fluid
     x = lattice(f.x_start, f.x_start + f.width, 0.0, f.depth, dx)
+    if f.jitter > 0.0:  # a perturbed lattice (seeded: runs repeat exactly)
+        x = x + np.random.default_rng(12345).uniform(-f.jitter, f.jitter, x.shape) * dx
     if f.initial_pressure == "hydrostatic":
         p = eos_hydrostatic_pressure(f.depth - x[:, 1], f.density, f.sound_speed, f.gamma,
                                      scene.numerics.gravity)
