@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 import warp as wp
 
-wp.config.quiet = True
-wp.init()
+from warpsph.warp_setup import init_warp  # noqa: E402
+
+init_warp()
 
 from warpsph.config import scene_from_dict  # noqa: E402
 from warpsph.kernels.neighbours import OWNER_FLUID, NeighbourSet  # noqa: E402

@@ -23,8 +23,9 @@ def _fail(message: str, code: int = 2):
 def _resolve_device(device: str) -> str:
     import warp as wp
 
-    wp.config.quiet = True
-    wp.init()
+    from .warp_setup import init_warp
+
+    init_warp()
     available = [str(d) for d in wp.get_devices()]
     aliases = {"cuda": "cuda:0"} if "cuda:0" in available else {}
     name = aliases.get(device, device)

@@ -9,6 +9,7 @@ from .model import build_model
 from .probes import ProbeSet
 from .solver import Solver
 from .state import initial_state
+from .warp_setup import init_warp
 
 
 class BlowUpError(RuntimeError):
@@ -17,8 +18,7 @@ class BlowUpError(RuntimeError):
 
 class Simulation:
     def __init__(self, scene: Scene, device: str = "cpu"):
-        wp.config.quiet = True  # module-load lines would drown the progress bar
-        wp.init()
+        init_warp()
         self.scene = scene
         self.device = device
         self.model = build_model(scene, device)
