@@ -22,11 +22,6 @@ def time_step_limit(
     wp.atomic_min(dt_min, 0, wp.min(dt_force, dt_cv))
 
 
-HEALTH_NONFINITE = 0
-HEALTH_OUTSIDE = 1
-HEALTH_DENSITY = 2
-
-
 @wp.kernel
 def health_check(
     x: wp.array(dtype=wp.vec2),

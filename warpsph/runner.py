@@ -42,11 +42,6 @@ class RunResult:
     def particle_steps_per_s(self) -> float:
         return self.particle_count * self.steps / max(self.wall_time_s, 1e-12)
 
-    def summary(self) -> dict:
-        d = {k: (str(v) if isinstance(v, Path) else v) for k, v in self.__dict__.items()}
-        d["particle_steps_per_s"] = self.particle_steps_per_s
-        return d
-
 
 class _Quiet:
     def __enter__(self):

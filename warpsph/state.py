@@ -21,13 +21,6 @@ class State:
     history: dict = field(default_factory=dict)  # integrator bookkeeping (e.g. pending Euler step)
     body: object = None  # BodyState (position, velocity of each body) or None
 
-    def numpy(self) -> dict:
-        out = {"x": self.x.numpy(), "v": self.v.numpy(), "rho": self.rho.numpy()}
-        if self.v_prev is not None:
-            out["v_prev"] = self.v_prev.numpy()
-            out["rho_prev"] = self.rho_prev.numpy()
-        return out
-
 
 def initial_state(model, with_history: bool) -> State:
     dev = model.device
