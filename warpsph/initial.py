@@ -21,6 +21,11 @@ def tait_b(rho0: float, c0: float, gamma: float) -> float:
     return c0 * c0 * rho0 / gamma
 
 
+def tait_pressure_np(rho, rho0, b, gamma):
+    """Paper eq. 9 on the host (numpy), for output: P = B ((rho/rho0)^gamma - 1)."""
+    return b * (np.power(np.asarray(rho, dtype=np.float64) / rho0, gamma) - 1.0)
+
+
 def tait_density_np(p, rho0, b, gamma):
     return rho0 * np.power(np.maximum(np.asarray(p) / b + 1.0, 1e-6), 1.0 / gamma)
 

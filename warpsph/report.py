@@ -94,17 +94,12 @@ def snapshot(run_dir: Path, time: float, out: Path | None = None) -> Path:
         seg = {"left": ([0, 0], [0, H]), "right": ([L, L], [0, H]), "floor": ([0, L], [0, 0])}[w]
         symmetry = w == "left" and scene["tank"].get("symmetric")
         ax.plot(*seg, color="k", lw=1 if symmetry else 2, ls="--" if symmetry else "-")
-    if data["bodies"]:
-        from .bodies import polygon_vertices
-        from .config import BodySpec, SensorSpec
-
-        for spec in scene["bodies"]:
-            b = data["bodies"][spec["name"]]
-            i = int(np.argmin(np.abs(b["time"] - t_frame)))
-            kw = {k: v for k, v in spec.items() if k != "sensors"}
-            verts = polygon_vertices(BodySpec(**kw, sensors=[SensorSpec(**s) for s in spec["sensors"]]))
-            poly = np.vstack([verts, verts[:1]]) + b["position"][i]
-            ax.fill(poly[:, 0], poly[:, 1], color="0.6", ec="k")
+    for b in data["bodies"].values():
+        if "vertices" not in b:  # a run.h5 written before body polygons were stored
+            continue
+        i = int(np.argmin(np.abs(b["time"] - t_frame)))
+        poly = np.vstack([b["vertices"], b["vertices"][:1]]) + b["position"][i]
+        ax.fill(poly[:, 0], poly[:, 1], color="0.6", ec="k")
     ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title=f"{scene['name']}: t = {t_frame:.4f} s (frame {k})")
     out = out or run_dir / f"snapshot_{t_frame:.4f}.png"
     fig.savefig(out, dpi=130)

@@ -8,10 +8,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import warp as wp
 
 from .config import Scene
+from .initial import tait_b, tait_pressure_np
 from .io.csv import ProbeCsv
 from .io.hdf5 import RunFile
 from .simulation import BlowUpError, Simulation, load_checkpoint, save_checkpoint
@@ -92,8 +92,6 @@ class FrameWriter:
     """Particle frames at run.frame_rate: HDF5 always, USD (run.usdc) unless switched off."""
 
     def __init__(self, sim, out_dir: Path, h5: RunFile, usd: bool):
-        from .initial import tait_b
-
         self.sim, self.h5 = sim, h5
         scene = sim.scene
         self.frame_dt = 1.0 / scene.run.frame_rate
@@ -121,7 +119,7 @@ class FrameWriter:
     def write(self) -> None:
         st, f = self.sim.state, self.sim.scene.fluid
         x, v, rho = st.x.numpy().copy(), st.v.numpy().copy(), st.rho.numpy().copy()
-        p = self.b * (np.power(rho / f.density, f.gamma) - 1.0)
+        p = tait_pressure_np(rho, f.density, self.b, f.gamma)
         self.h5.add_frame(self.k, st.time, x, v, p, rho)
         if self.usd is not None:
             bodies = None

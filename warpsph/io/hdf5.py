@@ -76,7 +76,7 @@ class RunFile:
         x and y; force is the fluid force per unit length from the momentum exchange with the
         body's ghosts, force_pressure the integral of the face pressure) and `face_pressure`
         (n, points) with the points' `face_index`, `face_s` (distance from the face's first vertex)
-        and `face_local` (body frame) beside it."""
+        and `face_local` (body frame) beside it; `vertices`: the polygon in the body frame."""
         self.body_names = list(monitor.names)
         grp = self.file.create_group("body")
         for k, name in enumerate(self.body_names):
@@ -98,6 +98,7 @@ class RunFile:
             local_face = monitor.bin_face[bins] - monitor.bin_face[bins].min()
             g["wall_face_index"] = local_face
             g["wall_s"] = monitor.bin_s[bins]
+            g["vertices"] = monitor.model.bodies.vertices[k]
             g["face_index"] = monitor.face_index[mine]
             g["face_s"] = monitor.face_s[mine]
             g["face_local"] = monitor.face_local[mine]
