@@ -7,14 +7,7 @@ import h5py
 import numpy as np
 
 from .io.hdf5 import read_probes
-
-
-def _figure(size=(8, 4.5)):
-    try:
-        from matplotlib.figure import Figure
-    except ImportError as exc:
-        raise ImportError("plots need matplotlib: python -m pip install '.[plot]'") from exc
-    return Figure(figsize=size, layout="constrained")
+from .plotting import new_figure
 
 
 def summary(run_dir: Path) -> dict:
@@ -44,7 +37,7 @@ def plot_run(run_dir: Path) -> list[Path]:
     for name, v in p.items():
         if name == "time":
             continue
-        fig = _figure()
+        fig = new_figure((8, 4.5))
         ax = fig.add_subplot()
         ax.plot(p["time"], v, lw=0.8)
         ax.set(xlabel="t [s]", ylabel=f"{name} [{units.get(name, '')}]", title=name)
@@ -53,7 +46,7 @@ def plot_run(run_dir: Path) -> list[Path]:
         fig.savefig(path, dpi=110)
         written.append(path)
     for body, b in data["bodies"].items():
-        fig = _figure((8, 8))
+        fig = new_figure((8, 8))
         for i, (key, unit) in enumerate((("position", "m"), ("velocity", "m/s"), ("acceleration", "m/s^2"),
                                          ("force", "N/m"))):
             ax = fig.add_subplot(4, 1, i + 1)
@@ -83,7 +76,7 @@ def snapshot(run_dir: Path, time: float, out: Path | None = None) -> Path:
         k = keys[int(np.argmin(np.abs(times - time)))]
         g = f["frames"][k]
         x, pressure, t_frame = g["position"][()], g["pressure"][()], float(g.attrs["time"])
-    fig = _figure((9, 5))
+    fig = new_figure((9, 5))
     ax = fig.add_subplot()
     # a few spray particles in tension or a slam spike should not wash out the colour scale
     lo, hi = np.percentile(pressure, [1, 99])

@@ -36,6 +36,8 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from warpsph.plotting import new_figure
+
 __all__ = [
     "MissingReferenceError",
     "zhou_metrics",
@@ -510,14 +512,7 @@ def martin_moyce_metrics(time, front_x, column_height, a: float, n2: float = 1.0
 # Plots (matplotlib is optional: imported only here)
 # ----------------------------------------------------------------------------------------------
 def _figure(nrows: int, ncols: int, size: tuple[float, float]):
-    """A matplotlib Figure without pyplot (no global backend state touched)."""
-    try:
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "plotting needs matplotlib: pip install 'warpsph-slamming[plot]' (or matplotlib)"
-        ) from exc
-    fig = Figure(figsize=size, layout="constrained")
+    fig = new_figure(size)
     return fig, fig.subplots(nrows, ncols, squeeze=False)
 
 

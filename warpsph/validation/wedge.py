@@ -17,6 +17,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from warpsph.plotting import new_figure
 from warpsph.theory.wedge import (
     free_drop_momentum_theory,
     von_karman_constant_speed,
@@ -240,17 +241,7 @@ def free_drop_metrics(
 # Plots (matplotlib optional)
 # --------------------------------------------------------------------------------------------
 def _new_figure(nrows: int):
-    """A figure on the Agg canvas, without touching pyplot's global backend state."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "Plotting needs matplotlib; install it with `pip install matplotlib` "
-            "(or the project's [plot] extra)."
-        ) from exc
-    fig = Figure(figsize=(7.0, 3.2 * nrows), constrained_layout=True)
-    FigureCanvasAgg(fig)
+    fig = new_figure((7.0, 3.2 * nrows))
     return fig, fig.subplots(nrows, 1, squeeze=False)[:, 0]
 
 
