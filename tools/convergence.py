@@ -32,6 +32,13 @@ def headline(name: str, metrics: dict) -> dict:
                "first_peak_rel_err": metrics["first_peak_Pstar"]["buchner2002"]["error"],
                "plateau_Pstar": metrics["plateau_mean_Pstar"]["buchner2002"]["simulated"],
                "plateau_rel_err": metrics["plateau_mean_Pstar"]["buchner2002"]["error"]}
+        top = metrics.get("sensor_top_at_016")
+        if top:  # the face with its top edge at 0.16 m (Greco 2001; Adami et al. 2012)
+            out.update({"top_first_impact_err": top["first_impact_tstar"]["buchner2002"]["error"],
+                        "top_first_peak_Pstar": top["first_peak_Pstar"]["buchner2002"]["simulated"],
+                        "top_first_peak_rel_err": top["first_peak_Pstar"]["buchner2002"]["error"],
+                        "top_plateau_Pstar": top["plateau_mean_Pstar"]["buchner2002"]["simulated"],
+                        "top_plateau_rel_err": top["plateau_mean_Pstar"]["buchner2002"]["error"]})
         return out
     if name == "dambreak_square":
         f = metrics["front"]["primary"]

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .io.hdf5 import read_probes
+from .validation.signal import moving_average
 
 
 def _row(label, entry, fmt="{:.3f}"):
@@ -30,13 +31,22 @@ def validate_dambreak(data: dict, run_dir: Path, plots: bool) -> tuple[dict, lis
     H, g, rho = scene["fluid"]["depth"], scene["numerics"]["gravity"], scene["fluid"]["density"]
     metrics = zhou_metrics(p["time"], p, H, rho, g, L=scene["fluid"]["width"], x_wall=scene["tank"]["length"])
     rows = []
-    for key, label in (("first_impact_tstar", "first impact t*"), ("first_peak_Pstar", "first peak P*"),
-                       ("plateau_mean_Pstar", "plateau mean P* (t* 3-5.5)")):
-        for ref, entry in metrics[key].items():
-            rows.append(_row(f"{label} vs {ref}", entry))
+    sensors = [("0.16 m sensor", metrics)]
+    if "sensor_top_at_016" in metrics:
+        sensors.append(("0.16 m sensor, top-edge placement", metrics["sensor_top_at_016"]))
+    for sensor, block in sensors:
+        for key, label in (("first_impact_tstar", "first impact t*"),
+                           ("first_peak_Pstar", f"first peak P* ({block['simulated']['peak_Pstar_unfiltered']:.2f} raw)"),
+                           ("plateau_mean_Pstar", "plateau mean P* (t* 3-5.5)")):
+            for ref, entry in block[key].items():
+                rows.append(_row(f"{sensor}: {label} vs {ref}", entry))
+
+    def value(v):
+        return "-" if v is None else f"{v:.3f}"
+
     for label, summary in metrics["marrone2011_deltaSPH"].items():
-        rows.append((f"delta-SPH {label} (Marrone 2011): first peak P*", "-",
-                     f"{summary['peak_Pstar']:.3f}" if summary.get("peak_Pstar") is not None else "-", "-", "-"))
+        rows.append((f"delta-SPH {label} (Marrone 2011): first peak P* / plateau P*", "-",
+                     f"{value(summary.get('peak_Pstar'))} / {value(summary.get('plateau_mean_Pstar'))}", "-", "-"))
     for key, gauge in metrics.get("gauges", {}).items():
         for name, entry in gauge.items():
             if isinstance(entry, dict) and "simulated" in entry:
@@ -89,15 +99,6 @@ ACCEL_FILTER_S = 5.0e-3
 PRESSURE_FILTER_S = 0.5e-3
 
 
-def _moving_average(t, v, width):
-    """Centred moving average over a time window (the series is sampled every step, unevenly)."""
-    csum = np.concatenate([[0.0], np.cumsum((v[1:] + v[:-1]) * 0.5 * np.diff(t))])
-    lo = np.interp(t - 0.5 * width, t, csum)
-    hi = np.interp(t + 0.5 * width, t, csum)
-    span = np.clip(np.minimum(t + 0.5 * width, t[-1]) - np.maximum(t - 0.5 * width, t[0]), 1e-12, None)
-    return (hi - lo) / span
-
-
 def _impact(body: dict, depth: float):
     """First time the apex (the body origin) reaches the undisturbed surface, and the speed then."""
     t, y, vy = body["time"], body["position"][:, 1], body["velocity"][:, 1]
@@ -131,7 +132,7 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
     rows.append(("mean force 0-30 ms after impact: momentum exchange / pressure integral [N/m]", "-",
                  f"{f_mx.mean():.0f} / {f_p.mean():.0f}", f"ratio {metrics['force_pressure_over_momentum']:.2f}", "-"))
     if spec["motion"] == "free_drop":
-        a = _moving_average(t, body["acceleration"][:, 1], ACCEL_FILTER_S)
+        a = moving_average(t, body["acceleration"][:, 1], ACCEL_FILTER_S)
         fd = free_drop_metrics(t, a, beta, spec["mass"], v_imp, beam, rho, g, t_imp, acceleration_positive_down=False)
         raw = free_drop_metrics(t, body["acceleration"][:, 1], beta, spec["mass"], v_imp, beam, rho, g, t_imp,
                                 acceleration_positive_down=False)
@@ -150,7 +151,7 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
         t_probe = probes["time"]
         for s in spec["sensors"]:
             series = probes[s["name"]]
-            peak = float(np.nanmax(_moving_average(t_probe, series, PRESSURE_FILTER_S))) / 1e3
+            peak = float(np.nanmax(moving_average(t_probe, series, PRESSURE_FILTER_S))) / 1e3
             sensors[s["name"]] = {"distance": s["distance"], "peak_kPa": peak,
                                   "peak_kPa_unfiltered": float(np.nanmax(series)) / 1e3,
                                   "filter_s": PRESSURE_FILTER_S}
@@ -167,7 +168,7 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
         V = -spec["velocity"][1]
         # the wall pressure along face 0 (bins of the exchanged force), 0.5 ms averages
         face0 = body["wall_face_index"] == 0
-        profile = np.column_stack([_moving_average(t, body["wall_pressure"][:, j], PRESSURE_FILTER_S)
+        profile = np.column_stack([moving_average(t, body["wall_pressure"][:, j], PRESSURE_FILTER_S)
                                    for j in np.flatnonzero(face0)])
         s_bins = body["wall_s"][face0]
         series = {f"wall_s{s:.3f}": (float(s), profile[:, k]) for k, s in enumerate(s_bins)}

@@ -79,3 +79,6 @@ def test_dambreak_scales_with_H():
     assert abs(s.tank.length - 3.2196) < 1e-9 and s.fluid.width == 1.2
     wall = {p.name: p for p in s.probes}["p_wall_016"]
     assert abs(wall.y - 0.16) < 1e-3 and wall.x == s.tank.length
+    # the top-edge placement (Greco 2001, Adami et al. 2012): the 0.09 m face spans 0.07-0.16 m
+    top = {p.name: p for p in s.probes}["p_wall_016_top"]
+    assert abs(top.y + 0.5 * top.diameter - 0.16) < 1e-3 and abs(top.diameter - 0.09) < 1e-9

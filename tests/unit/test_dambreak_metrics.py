@@ -52,9 +52,10 @@ def test_buchner_curve_as_simulation_has_zero_error_and_passes():
     assert abs(metrics["first_peak_Pstar"][b]["error"]) < 1e-3
     assert abs(metrics["plateau_mean_Pstar"][b]["error"]) < 1e-4
     assert metrics["all_pass"] is True
-    # Digitised reference values (README: first peak P* = 0.687 at t* = 2.774).
-    assert metrics["first_peak_Pstar"][b]["reference"] == pytest.approx(0.687, abs=1e-3)
-    assert metrics["first_peak_tstar"][b] == pytest.approx(2.774, abs=1e-3)
+    # Digitised reference: raw maximum P* = 0.687 at t* = 2.774; its 0.05 t* average peaks at 0.684.
+    assert metrics["first_peak_Pstar"][b]["reference"] == pytest.approx(0.684, abs=1e-3)
+    assert metrics["simulated"]["peak_Pstar_unfiltered"] == pytest.approx(0.687, abs=1e-3)
+    assert metrics["first_peak_tstar"][b] == pytest.approx(2.774, abs=0.01)
     assert set(metrics["marrone2011_deltaSPH"]) == {"H40", "H80", "H320"}
     for gauge in metrics["gauges"].values():
         assert abs(gauge["arrival_tstar"]["error"]) < 5e-3
@@ -63,11 +64,35 @@ def test_buchner_curve_as_simulation_has_zero_error_and_passes():
     assert abs(upper["error"]) < 1e-3 and upper["pass"] is None
 
 
+def test_first_peak_ignores_a_single_acoustic_spike():
+    # A spike of one sample (a weakly compressible run at first contact) above the experimental
+    # curve moves the raw maximum but not the 0.05 t* average that the criterion uses.
+    t, probes = _marin_probes()
+    t_star = t * math.sqrt(G / H)
+    spike = int(np.searchsorted(t_star, 2.6))
+    probes["p_wall_016"][spike] = 1.5 * RHO * G * H
+    metrics = vd.zhou_metrics(t, probes, H, RHO, G)
+    assert metrics["simulated"]["peak_Pstar_unfiltered"] == pytest.approx(1.5)
+    assert abs(metrics["first_peak_Pstar"]["buchner2002"]["error"]) < 0.03
+
+
+def test_top_edge_sensor_is_reported_beside_the_nominal_one():
+    t, probes = _marin_probes()
+    probes[vd.SENSOR_TOP_AT_016] = 0.5 * probes["p_wall_016"]
+    metrics = vd.zhou_metrics(t, probes, H, RHO, G)
+    top = metrics["sensor_top_at_016"]
+    assert top["probe"] == vd.SENSOR_TOP_AT_016
+    assert top["plateau_mean_Pstar"]["buchner2002"]["error"] == pytest.approx(-0.5, abs=1e-3)
+    assert top["all_pass"] is False
+    assert metrics["all_pass"] is True  # the nominal sensor decides all_pass on its own
+
+
 def test_zhou_curve_as_simulation_has_zero_error():
     metrics = vd.zhou_metrics(*_marin_probes(source=vd.ZHOU_PRESSURE), H, RHO, G)
     z = "zhou1999"
     assert abs(metrics["first_impact_tstar"][z]["error"]) < 1e-3
-    assert abs(metrics["first_peak_Pstar"][z]["error"]) < 1e-3
+    # 2e-3: the fixture resamples Zhou's densely digitised, noisy trace every 0.001 t*.
+    assert abs(metrics["first_peak_Pstar"][z]["error"]) < 2e-3
     assert abs(metrics["plateau_mean_Pstar"][z]["error"]) < 1e-4
     assert metrics["all_pass"] is True  # the two digitisations agree within the criteria
 

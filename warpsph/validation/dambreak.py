@@ -37,6 +37,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from warpsph.plotting import new_figure
+from warpsph.validation.signal import moving_average
 
 __all__ = [
     "MissingReferenceError",
@@ -57,6 +58,16 @@ GAUGE_THRESHOLD = 0.01  # h/H above the pre-arrival baseline that marks gauge ar
 GAUGE_T_MAX = 6.0  # gauge RMS over t* < 6 (before the reflected wave complicates the signal)
 GAUGE_SHIFT_RANGE = (-0.5, 0.5)  # water-level time origin uncertain by ~0.1 s = 0.4 in t*
 GRID_STEP = 0.005  # t* step of the uniform evaluation grid
+# The first peak is picked on a 0.05 t* moving average (12 ms at H = 0.6 m), applied alike to
+# the run and to the references: the digitised experimental curves have a point every 0.02-0.06
+# t* around the peak and so do not resolve the acoustic spikes (period ~0.01 t*) that a weakly
+# compressible run carries at first contact. The raw maximum is reported beside it.
+PEAK_FILTER = 0.05
+# Probe of the sensor face placed with its top edge at 0.16 m instead of its centre: the
+# placement Greco (2001) found to agree better with these measurements, which Adami et al.
+# (2012, JCP 231:7057) and TrixiParticles.jl use against the same Buchner curve. Reported beside
+# the nominal sensor, never instead of it.
+SENSOR_TOP_AT_016 = "p_wall_016_top"
 TOL_IMPACT = 0.15  # absolute, in t*
 TOL_PEAK = 0.30  # relative
 TOL_PLATEAU = 0.15  # relative
@@ -257,15 +268,35 @@ def _json_clean(obj):
 # MARIN / Zhou dam break
 # ----------------------------------------------------------------------------------------------
 def _impact_summary(t_star, p_star, t_gate) -> dict:
-    """First impact, first peak and plateau mean of one wall-pressure curve."""
+    """First impact, first peak (of the PEAK_FILTER average, the raw maximum beside it) and
+    plateau mean of one wall-pressure curve."""
     t_imp = first_crossing(t_star, p_star, IMPACT_THRESHOLD, t_min=t_gate)
-    t_peak, p_peak = window_peak(t_star, p_star, t_imp, PEAK_WINDOW)
+    # The average is evaluated on the samples and on a uniform grid, so a sparse digitised curve
+    # and a densely sampled run are treated alike.
+    at = np.union1d(t_star, _grid(t_star[0], t_star[-1]))
+    t_peak, p_peak = window_peak(at, moving_average(t_star, p_star, PEAK_FILTER, at), t_imp, PEAK_WINDOW)
     return {
         "first_impact_tstar": t_imp,
         "peak_tstar": t_peak,
         "peak_Pstar": p_peak,
+        "peak_Pstar_unfiltered": window_peak(t_star, p_star, t_imp, PEAK_WINDOW)[1],
         "plateau_mean_Pstar": time_average(t_star, p_star, *PLATEAU),
     }
+
+
+def _pressure_criteria(sim: dict, experiments: dict) -> dict:
+    """The three wall-pressure criteria of one simulated sensor against each experiment."""
+    criteria = {
+        "first_impact_tstar": ("first_impact_tstar", TOL_IMPACT, False),
+        "first_peak_Pstar": ("peak_Pstar", TOL_PEAK, True),
+        "plateau_mean_Pstar": ("plateau_mean_Pstar", TOL_PLATEAU, True),
+    }
+    out = {
+        key: {name: _compare(ref[metric], sim[metric], tol, relative) for name, ref in experiments.items()}
+        for key, (metric, tol, relative) in criteria.items()
+    }
+    out["all_pass"] = all(entry["pass"] for key in criteria for entry in out[key].values())
+    return out
 
 
 def _marrone_curves() -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -327,8 +358,9 @@ def zhou_metrics(
 
     Args:
         time: sample times [s from release], increasing.
-        probes: ``p_wall_016`` (required; pressure [Pa] on the impacted wall 0.2667 H above the
-            floor), optional ``p_wall_058`` (0.9733 H, compared with Buchner's P2, informational),
+        probes: ``p_wall_016`` (required; pressure [Pa] on the impacted wall, sensor face centred
+            0.2667 H above the floor), optional ``p_wall_016_top`` (the face with its top edge
+            there, see SENSOR_TOP_AT_016), ``p_wall_058`` (0.9733 H, compared with Buchner's P2, informational),
             ``gauge_x3713`` / ``gauge_x4542`` (water height [m] at x = 3.713 H / 4.542 H).
         H: column height [m]; rho, g: density and gravity used for P* = p / (rho g H).
         L, x_wall: column width and impacted-wall position [m] (default 2H and 5.366 H), used only
@@ -338,8 +370,9 @@ def zhou_metrics(
         JSON-serialisable dict: ``first_impact_tstar``, ``first_peak_Pstar``,
         ``plateau_mean_Pstar`` (each keyed by reference, with reference/simulated/error/pass),
         Marrone et al. (2011) delta-SPH values beside them, ``upper_sensor`` and ``gauges``
-        (informational), and ``all_pass`` (every criterion met against both experimental
-        digitisations, Buchner and Zhou: they are two readings of one experiment).
+        (informational), ``all_pass`` (every criterion met by the nominal sensor against both
+        experimental digitisations, Buchner and Zhou: they are two readings of one experiment)
+        and, with ``p_wall_016_top``, ``sensor_top_at_016``: the same criteria for that face.
         Criteria: first impact within +-0.15 in t*, peak within +-30 %, plateau within +-15 %.
     """
     if "p_wall_016" not in probes:
@@ -355,24 +388,21 @@ def zhou_metrics(
         "buchner2002": _impact_summary(*_curve(BUCHNER_P1, "t_star", "P_star"), wall_gate),
         "zhou1999": _impact_summary(*_curve(ZHOU_PRESSURE, "t_star", "P_star"), wall_gate),
     }
-    criteria = {
-        "first_impact_tstar": (TOL_IMPACT, False),
-        "peak_Pstar": (TOL_PEAK, True),
-        "plateau_mean_Pstar": (TOL_PLATEAU, True),
-    }
     result: dict = {
         "inputs": {
             "H": H, "rho": rho, "g": g, "L_over_H": L_over_H, "x_wall_over_H": wall_over_H,
             "impact_threshold_Pstar": IMPACT_THRESHOLD, "earliest_arrival_gate_tstar": wall_gate,
-            "peak_window_tstar": PEAK_WINDOW, "plateau_tstar": list(PLATEAU),
+            "peak_window_tstar": PEAK_WINDOW, "peak_filter_tstar": PEAK_FILTER, "plateau_tstar": list(PLATEAU),
         },
         "simulated": sim,
+        **_pressure_criteria(sim, experiments),
     }
-    for metric, (tol, relative) in criteria.items():
-        result[metric if metric != "peak_Pstar" else "first_peak_Pstar"] = {
-            name: _compare(ref[metric], sim[metric], tol, relative) for name, ref in experiments.items()
-        }
     result["first_peak_tstar"] = {name: ref["peak_tstar"] for name, ref in experiments.items()}
+    if SENSOR_TOP_AT_016 in probes:
+        # The same criteria for the face whose top edge is at 0.16 m (Greco 2001; Adami et al. 2012).
+        sim_top = _impact_summary(t_star, np.asarray(probes[SENSOR_TOP_AT_016], float) / scale, wall_gate)
+        result["sensor_top_at_016"] = {"probe": SENSOR_TOP_AT_016, "simulated": sim_top,
+                                       **_pressure_criteria(sim_top, experiments)}
     result["marrone2011_deltaSPH"] = {
         label: _impact_summary(t, v, wall_gate) for label, (t, v) in _marrone_curves().items()
     }
@@ -383,9 +413,6 @@ def zhou_metrics(
         for key, (x, fname) in ZHOU_GAUGES.items()
         if key in probes
     }
-    flags = [entry["pass"] for metric in ("first_impact_tstar", "first_peak_Pstar", "plateau_mean_Pstar")
-             for entry in result[metric].values()]
-    result["all_pass"] = all(flags)
     return _json_clean(result)
 
 
