@@ -31,9 +31,9 @@ def validate_dambreak(data: dict, run_dir: Path, plots: bool) -> tuple[dict, lis
     H, g, rho = scene["fluid"]["depth"], scene["numerics"]["gravity"], scene["fluid"]["density"]
     metrics = zhou_metrics(p["time"], p, H, rho, g, L=scene["fluid"]["width"], x_wall=scene["tank"]["length"])
     rows = []
-    sensors = [("0.16 m sensor", metrics)]
+    sensors = [("sensor centred at 0.16 m", metrics)]
     if "sensor_top_at_016" in metrics:
-        sensors.append(("0.16 m sensor, top-edge placement", metrics["sensor_top_at_016"]))
+        sensors.append(("sensor top at 0.16 m", metrics["sensor_top_at_016"]))
     for sensor, block in sensors:
         for key, label in (("first_impact_tstar", "first impact t*"),
                            ("first_peak_Pstar", f"first peak P* ({block['simulated']['peak_Pstar_unfiltered']:.2f} raw)"),

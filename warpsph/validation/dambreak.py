@@ -555,8 +555,13 @@ def plot_zhou(time, probes: Mapping[str, np.ndarray], H: float, path, rho: float
     if "H320" in marrone:
         ax.plot(*marrone["H320"], "g--", lw=1, label=r"Marrone 2011 $\delta$-SPH H/dx=320")
     if "p_wall_016" in probes:
-        ax.plot(t_star, np.asarray(probes["p_wall_016"]) / (rho * g * H), "r-", lw=1.2, label="simulation")
-    ax.set(title="wall pressure at y = 0.2667 H", ylabel=r"$P^* = p/(\rho g H)$")
+        ax.plot(t_star, np.asarray(probes["p_wall_016"]) / (rho * g * H), "r-", lw=1.0,
+                label="simulation, sensor centred at 0.2667 H")
+    if SENSOR_TOP_AT_016 in probes:
+        ax.plot(t_star, np.asarray(probes[SENSOR_TOP_AT_016]) / (rho * g * H), "b-", lw=0.8, alpha=0.8,
+                label="simulation, sensor top at 0.2667 H")
+    # the acoustic spikes at first contact would otherwise set the scale
+    ax.set(title="wall pressure at y = 0.2667 H", ylabel=r"$P^* = p/(\rho g H)$", ylim=(-0.3, 1.5))
     ax = axes[0, 1]
     ax.plot(*_curve(BUCHNER_P2, "t_star", "P_star"), "k.", ms=3, label="Buchner 2002 P2 (exp.)")
     if "p_wall_058" in probes:
