@@ -14,6 +14,7 @@ class ProbeSet:
     Only the kinds a scene uses are launched."""
 
     def __init__(self, model, specs, sensor_names=()):
+        self.built_neighbours = False  # whether the last sample rebuilt the neighbour set
         self.model = model
         dev = model.device
         self.names = [p.name for p in specs] + list(sensor_names)
@@ -52,9 +53,11 @@ class ProbeSet:
         """One sample of every probe for the current state (the neighbour set is rebuilt from it)."""
         m = self.model
         out = np.zeros(len(self.names))
+        self.built_neighbours = False
         if not self.names and self.bodies is None:
             return out
         solver.build_neighbours(state.x, state.v, state.rho, state.body)
+        self.built_neighbours = True
         if self.bodies is not None:
             sensors = self.bodies.sample(solver, state)
             out[len(self.names) - len(sensors):] = sensors

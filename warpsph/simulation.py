@@ -46,7 +46,11 @@ class Simulation:
         return dt
 
     def sample_probes(self):
-        return self.probes.sample(self.solver, self.state)
+        values = self.probes.sample(self.solver, self.state)
+        if self.probes.built_neighbours:
+            # nothing changes the state between this sample and the next step's first evaluation
+            self.solver.reuse_neighbours_once()
+        return values
 
     def check_health(self) -> dict:
         report = self.solver.health(self.state.x, self.state.v, self.state.rho)

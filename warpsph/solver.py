@@ -74,6 +74,9 @@ class Solver:
         self.wall_reflections = wp.zeros(1, dtype=int, device=dev)
 
         self._allocate_neighbours(self._ghost_estimate())
+        self._last_build = (None, None, None, None)
+        self._reuse_next_build = False
+        self.neighbour_builds = 0
         # Warp's CPU launches run on one thread and release the GIL, so the neighbour pass is split
         # over threads in disjoint particle ranges (every particle writes only its own rates; the
         # same for the MLS re-initialisation).
@@ -111,6 +114,12 @@ class Solver:
     def build_neighbours(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None) -> None:
         """Copy the fluid into the neighbour set, add the ghosts (bodies first, then walls, which
         also image the body ghosts), rebuild the HashGrid."""
+        key = (x, v, rho, body)
+        reuse, self._reuse_next_build = self._reuse_next_build, False
+        if reuse and all(a is b for a, b in zip(key, self._last_build)):
+            return
+        self._last_build = key
+        self.neighbour_builds += 1
         m = self.model
         wp.launch(gather.gather_fluid, dim=self.n_fluid, inputs=[x, v, rho, m.eos, self.nb], device=m.device)
         while True:
@@ -123,6 +132,12 @@ class Solver:
         self.n_ghost = n_body + n_wall
         total = self.n_fluid + self.n_ghost
         self.grid.build(points=self.nb.x[:total], radius=m.radius)
+
+    def reuse_neighbours_once(self) -> None:
+        """The arrays of the last build have not changed since (a probe sample just built the set
+        from the state): the next build from the same arrays, the first evaluation of the next
+        step, keeps the set instead of rebuilding an identical one."""
+        self._reuse_next_build = True
 
     def _mirror_bodies(self, body: BodyState) -> int:
         m = self.model

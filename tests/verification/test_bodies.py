@@ -83,3 +83,23 @@ def test_half_and_full_domain_agree_on_the_slamming_force(name):
     assert peaks[1][0] > 500.0
     assert abs(peaks[0][0] / peaks[1][0] - 1) < 0.05, peaks
     assert peaks[0][1] < 0.05 * peaks[0][0]  # the full domain is symmetric too: no side force
+
+
+def test_reusing_the_probe_neighbour_set_changes_nothing():
+    """A probe sample builds the neighbour set from the state; the next step's first evaluation
+    keeps it instead of rebuilding it. The run must be bit-identical to one that rebuilds."""
+    scene = load_scene_file(scene_path("wedge15"), ["numerics.resolution=40", "numerics.cpu_threads=1",
+                                                    "parameters.gap=0.02"])
+    reusing, rebuilding = Simulation(scene), Simulation(scene)
+    steps = 150  # the apex is 8 mm (a third of dx) into the water by then
+    for _ in range(steps):
+        reusing.advance()
+        rebuilding.advance()
+        a = reusing.sample_probes()  # marks the set for reuse
+        b = rebuilding.probes.sample(rebuilding.solver, rebuilding.state)  # does not
+        assert np.array_equal(a, b)
+    assert reusing.probes.built_neighbours
+    assert rebuilding.solver.neighbour_builds - reusing.solver.neighbour_builds == steps - 1
+    assert reusing.state.body.pos.numpy()[0][1] < scene.fluid.depth - 0.005  # in the water
+    assert np.array_equal(reusing.state.x.numpy(), rebuilding.state.x.numpy())
+    assert np.array_equal(reusing.state.body.vel.numpy(), rebuilding.state.body.vel.numpy())
