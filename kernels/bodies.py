@@ -147,3 +147,60 @@ def body_verlet_update(pos: wp.array(dtype=wp.vec2), vel: wp.array(dtype=wp.vec2
     v = vel[k]
     pos[k] = pos[k] + dt * v + (0.5 * dt * dt) * accel[k]
     vel[k] = v + dt * accel[k]
+
+
+@wp.kernel
+def reflect_out_of_bodies(
+    x: wp.array(dtype=wp.vec2),
+    v: wp.array(dtype=wp.vec2),
+    faces: BodyFaces,
+    body_pos: wp.array(dtype=wp.vec2),
+    body_vel: wp.array(dtype=wp.vec2),
+    particle_mass: wp.array(dtype=float),
+    impulse: wp.array(dtype=wp.vec2),
+    reflections: wp.array(dtype=int),
+):
+    """Impermeability safeguard for bodies, as reflect_through_walls is for the tank: a particle
+    found inside a convex body (at a spray root, a jet particle in tension pulled onto its own
+    ghost) is mirrored out through the face it is least deep behind, and its normal velocity
+    relative to the body is reversed if it points inward. The body takes the opposite impulse
+    (apply_body_impulse), so momentum is kept. Every event is counted and reported."""
+    i = wp.tid()
+    xi = x[i]
+    for k in range(faces.first_face.shape[0]):
+        origin = body_pos[k]
+        start = faces.first_face[k]
+        nearest = start
+        depth = float(-1.0e30)  # signed distance to the nearest face; < 0 behind every face
+        for f in range(start, start + faces.face_count[k]):
+            d = wp.dot(xi - (origin + faces.p0[f]), faces.normal[f])
+            if d > depth:
+                depth = d
+                nearest = f
+        if depth < 0.0:
+            n = faces.normal[nearest]
+            xi = xi - 2.0 * depth * n
+            vi = v[i]
+            vn = wp.dot(vi - body_vel[k], n)
+            if vn < 0.0:
+                v[i] = vi - 2.0 * vn * n
+                wp.atomic_add(impulse, k, (2.0 * particle_mass[i] * vn) * n)
+            wp.atomic_add(reflections, 0, 1)
+    x[i] = xi
+
+
+@wp.kernel
+def apply_body_impulse(
+    motion: wp.array(dtype=int),
+    mass: wp.array(dtype=float),
+    impulse: wp.array(dtype=wp.vec2),
+    force_factor: wp.vec2,
+    vel: wp.array(dtype=wp.vec2),
+):
+    """A free-dropping body takes the impulse of the particles mirrored out of it (vertical, and
+    for the whole body with a symmetry plane, as in body_acceleration); fixed and prescribed
+    bodies move as imposed."""
+    k = wp.tid()
+    if motion[k] == MOTION_FREE_DROP:
+        j = wp.cw_mul(impulse[k], force_factor)
+        vel[k] = vel[k] + wp.vec2(0.0, j[1] / mass[k])

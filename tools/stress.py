@@ -54,7 +54,8 @@ def run_case(label: str, scene_name: str, sets: list[str], t_end: float) -> dict
     h = sim.solver.health(sim.state.x, sim.state.v, sim.state.rho)
     row = {"case": label, "scene": scene_name, "settings": " ".join(sets), "t_end_s": round(t_end, 3),
            "steps": sim.state.step, "status": status, "nonfinite": h["nonfinite"], "outside": h["outside"],
-           "wall_reflections": h["wall_reflections"], "rho_min": round(rho_lo, 2), "rho_max": round(rho_hi, 2)}
+           "wall_reflections": h["wall_reflections"], "body_reflections": h["body_reflections"],
+           "rho_min": round(rho_lo, 2), "rho_max": round(rho_hi, 2)}
     if scene_name == "tank":
         row["energy_drift_pct_of_potential"] = round(100 * (energy(sim) - e0) / abs(e0), 4)
         s = np.array(samples)

@@ -66,7 +66,7 @@ def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool, 
                   f"{result.wall_time_s:.1f} s wall ({result.compile_time_s:.1f} s compile before), "
                   f"{result.particle_steps_per_s:.3g} particle-steps/s, "
                   f"{result.particles_outside} particles outside the tank, {result.wall_reflections} wall "
-                  f"reflections; files in {result.out_dir}")
+                  f"and {result.body_reflections} body reflections; files in {result.out_dir}")
     if plots:
         from .report import plot_run
 
@@ -202,7 +202,7 @@ def inspect_run(run_dir: Path = typer.Argument(..., help="an output directory"))
     out.print(f"[bold]{info['scene']}[/] ({info['status']}): {info['particles']} particles, resolution "
               f"{info['resolution']:g} /m, {info['smoothing']}; {info['steps']} steps to t = {info['sim_time_s']:.4g} s "
               f"in {info['wall_time_s']:.1f} s wall (+{info['compile_time_s']:.1f} s setup); {info['frames']} frames; "
-              f"{info['wall_reflections']} wall reflections; bodies: {', '.join(info['bodies']) or 'none'}")
+              f"{info['wall_reflections']} wall and {info['body_reflections']} body reflections; bodies: {', '.join(info['bodies']) or 'none'}")
     table = Table("probe", "samples", "min", "max")
     for name, (lo, hi, n) in info["probes"].items():
         table.add_row(name, str(n), f"{lo:.6g}", f"{hi:.6g}")

@@ -22,7 +22,8 @@ def summary(run_dir: Path) -> dict:
             "wall_time_s": float(a["wall_time_s"]), "compile_time_s": float(a["compile_time_s"]),
             "resolution": a["scene"]["numerics"]["resolution"], "smoothing": a["scene"]["numerics"]["smoothing"],
             "frames": frames, "probes": series, "bodies": list(data["bodies"]),
-            "wall_reflections": int(a.get("wall_reflections", 0))}
+            "wall_reflections": int(a.get("wall_reflections", 0)),
+            "body_reflections": int(a.get("body_reflections", 0))}
 
 
 def plot_run(run_dir: Path) -> list[Path]:

@@ -36,6 +36,7 @@ class RunResult:
     particle_count: int
     particles_outside: int
     wall_reflections: int
+    body_reflections: int
     evaluations: int
 
     @property
@@ -315,13 +316,15 @@ def _loop(sim, outputs: _Outputs, progress: bool, compile_time: float, next_flus
         if outputs.frames is not None:
             outputs.frames.close()
         reflections = int(sim.solver.wall_reflections.numpy()[0])
+        body_reflections = int(sim.solver.body_reflections.numpy()[0])
         outputs.h5.set_attrs(status=status, steps=st.step, wall_time_s=wall(), particles_outside=outside,
-                             wall_reflections=reflections)
+                             wall_reflections=reflections, body_reflections=body_reflections)
         outputs.h5.close()
 
     result = RunResult(out_dir=out_dir, status=status, steps=st.step, sim_time=st.time,
                        wall_time_s=wall(), compile_time_s=compile_time, particle_count=sim.model.n_fluid,
-                       particles_outside=outside, wall_reflections=reflections, evaluations=sim.evaluations)
+                       particles_outside=outside, wall_reflections=reflections,
+                       body_reflections=body_reflections, evaluations=sim.evaluations)
     if status != "completed":
         hint = " Continue it with `warpsph resume " + str(out_dir) + "`." if (out_dir / "checkpoint.h5").exists() else ""
         raise RunStopped(f"{message} at t = {st.time:.6g} s (step {st.step}); the files written so far "

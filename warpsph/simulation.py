@@ -35,7 +35,7 @@ class Simulation:
         """One time step (and, every `reinit_every` steps, an MLS density re-initialisation)."""
         st = self.state
         dt = self.integrator.step(st)
-        self.solver.enforce_walls(st.x, st.v)
+        self.solver.enforce_impermeability(st.x, st.v, st.body)
         st.time += dt
         st.step += 1
         st.dt_prev = dt
@@ -87,6 +87,7 @@ def save_checkpoint(sim: Simulation, path, extra: dict) -> None:
             f["body_pos"] = st.body.pos.numpy()
             f["body_vel"] = st.body.vel.numpy()
         f["wall_reflections"] = sim.solver.wall_reflections.numpy()
+        f["body_reflections"] = sim.solver.body_reflections.numpy()
         f.attrs.update(time=st.time, step=st.step, dt_prev=st.dt_prev, history=json.dumps(st.history),
                        evaluations=sim.evaluations, extra=json.dumps(extra))
     os.replace(tmp, path)
@@ -106,6 +107,7 @@ def load_checkpoint(sim: Simulation, path) -> dict:
             st.body.pos.assign(f["body_pos"][()])
             st.body.vel.assign(f["body_vel"][()])
         sim.solver.wall_reflections.assign(f["wall_reflections"][()])
+        sim.solver.body_reflections.assign(f["body_reflections"][()])
         st.time = float(f.attrs["time"])
         st.step = int(f.attrs["step"])
         st.dt_prev = float(f.attrs["dt_prev"])

@@ -53,6 +53,7 @@ class Solver:
             self.body_mass = wp.array(model.bodies.mass, dtype=float, device=dev)
             self.body_force_total = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
             self.body_accel = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
+            self.body_impulse = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
         self.mls_kernel = mls.mls_density_kernel(sm)
 
         self.grid = wp.HashGrid(*model.grid_dims, device=dev)
@@ -72,6 +73,7 @@ class Solver:
         self.used_shepard = wp.zeros(n, dtype=int, device=dev)
         self.health_counts = wp.zeros(3, dtype=int, device=dev)
         self.wall_reflections = wp.zeros(1, dtype=int, device=dev)
+        self.body_reflections = wp.zeros(1, dtype=int, device=dev)
 
         self._allocate_neighbours(self._ghost_estimate())
         self._last_build = (None, None, None, None)
@@ -215,12 +217,22 @@ class Solver:
         wp.copy(rho, self.rho_scratch)
         return int(self.used_shepard.numpy().sum())
 
-    def enforce_walls(self, x: wp.array, v: wp.array) -> None:
-        """Mirror back any particle that ended a step behind a wall (counted in wall_reflections)."""
+    def enforce_impermeability(self, x: wp.array, v: wp.array, body: BodyState | None = None) -> None:
+        """Mirror back any particle that ended a step behind a tank wall or inside a body
+        (counted in wall_reflections and body_reflections)."""
         if self.has_walls:
             wp.launch(ghosts.reflect_through_walls, dim=self.n_fluid,
                       inputs=[x, v, self.plane_point, self.plane_normal, self.wall_reflections],
                       device=self.model.device)
+        if self.has_bodies:
+            m = self.model
+            self.body_impulse.zero_()
+            wp.launch(body_kernels.reflect_out_of_bodies, dim=self.n_fluid,
+                      inputs=[x, v, self.body_faces, body.pos, body.vel, self.nb.m, self.body_impulse,
+                              self.body_reflections], device=m.device)
+            wp.launch(body_kernels.apply_body_impulse, dim=self.n_bodies,
+                      inputs=[self.body_motion, self.body_mass, self.body_impulse, wp.vec2(*m.force_factor),
+                              body.vel], device=m.device)
 
     # -- health ---------------------------------------------------------------------------------
     def health(self, x: wp.array, v: wp.array, rho: wp.array) -> dict:
@@ -232,4 +244,5 @@ class Solver:
                           self.health_counts], device=m.device)
         c = self.health_counts.numpy()
         return {"nonfinite": int(c[0]), "outside": int(c[1]), "density_out_of_range": int(c[2]),
-                "wall_reflections": int(self.wall_reflections.numpy()[0])}
+                "wall_reflections": int(self.wall_reflections.numpy()[0]),
+                "body_reflections": int(self.body_reflections.numpy()[0])}

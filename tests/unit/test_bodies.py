@@ -143,3 +143,46 @@ def test_bad_body_definitions_name_the_field(body, fragment):
         scene_from_dict(d)
     assert fragment in str(err.value)
     assert "bodies" in str(err.value)
+
+
+def test_particle_inside_a_body_is_mirrored_out_through_the_nearest_face():
+    """The body impermeability safeguard: a particle found 0.3 dx inside the box's bottom face,
+    moving up into it relative to the (moving) box, leaves 0.3 dx below that face with its
+    relative normal velocity reversed; particles outside are untouched; the event is counted."""
+    body = {"name": "box", "shape": "polygon", "vertices": [[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]],
+            "position": [0.61, 0.49], "motion": "prescribed", "velocity": [0.0, -1.0], "carve": True}
+    sim = _box_sim(body)
+    st, dx = sim.state, sim.model.dx
+    x, v = st.x.numpy(), st.v.numpy()
+    inside = 0
+    x[inside] = [0.60, 0.49 - 0.15 + 0.3 * dx]
+    v[inside] = [0.2, 0.5]  # relative to the box moving down at 1 m/s: 1.5 m/s into it
+    st.x.assign(x)
+    st.v.assign(v)
+    before_x, before_v = x.copy(), v.copy()
+    sim.solver.enforce_impermeability(st.x, st.v, st.body)
+    x, v = st.x.numpy(), st.v.numpy()
+    assert x[inside] == pytest.approx([0.60, 0.49 - 0.15 - 0.3 * dx], abs=1e-6)
+    assert v[inside] == pytest.approx([0.2, -2.5], abs=1e-6)  # -1 - 1.5: moving away at 1.5 m/s
+    assert np.array_equal(x[1:], before_x[1:]) and np.array_equal(v[1:], before_v[1:])
+    assert sim.check_health()["body_reflections"] == 1
+
+
+def test_free_body_takes_the_impulse_of_a_mirrored_particle():
+    """Momentum is kept: the free-dropping box gains what the mirrored particle loses."""
+    body = {"name": "box", "shape": "polygon", "vertices": [[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]],
+            "position": [0.61, 0.49], "motion": "free_drop", "mass": 40.0, "carve": True}
+    sim = _box_sim(body)
+    st, dx = sim.state, sim.model.dx
+    x, v = st.x.numpy(), st.v.numpy()
+    x[0] = [0.60, 0.49 - 0.15 + 0.3 * dx]
+    v[0] = [0.0, 0.5]
+    st.x.assign(x)
+    st.v.assign(v)
+    body_v0 = st.body.vel.numpy()[0].copy()
+    sim.solver.enforce_impermeability(st.x, st.v, st.body)
+    m = sim.model.mass[0]
+    fluid_dp = m * (st.v.numpy()[0][1] - 0.5)
+    body_dp = 40.0 * (st.body.vel.numpy()[0][1] - body_v0[1])
+    assert fluid_dp == pytest.approx(-m * 1.0, rel=1e-5)
+    assert body_dp == pytest.approx(-fluid_dp, rel=1e-4)
