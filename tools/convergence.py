@@ -82,7 +82,9 @@ def main(argv=None):
             row = {"scene": name, "resolution": res, "smoothing": scene.numerics.smoothing,
                    "integrator": scene.numerics.integrator, "particles": r["particle_count"], "steps": r["steps"],
                    "wall_s": round(float(r["wall_time_s"]), 1),
-                   "particle_steps_per_s": round(r["particle_count"] * r["steps"] / r["wall_time_s"])}
+                   "particle_steps_per_s": round(r["particle_count"] * r["steps"] / r["wall_time_s"]),
+                   "threads": scene.numerics.cpu_threads,
+                   "wall_reflections": r.get("wall_reflections"), "body_reflections": r.get("body_reflections")}
             row.update({k: (round(v, 4) if isinstance(v, float) else v) for k, v in headline(name, metrics).items()})
             rows.append(row)
             print(json.dumps(row), flush=True)
