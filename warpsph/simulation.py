@@ -46,9 +46,11 @@ class Simulation:
         return dt
 
     def sample_probes(self):
+        """Probe values of the current state. The neighbour set built for them is kept for the
+        first evaluation of the next advance(): between the two, change the state only through
+        advance() (assigning to the state arrays in between would leave that evaluation a stale set)."""
         values = self.probes.sample(self.solver, self.state)
         if self.probes.built_neighbours:
-            # nothing changes the state between this sample and the next step's first evaluation
             self.solver.reuse_neighbours_once()
         return values
 
