@@ -277,13 +277,24 @@ def plot_constant_speed(
 
     q = 0.5 * rho * V * V
     tau_th = np.linspace(0.0, wagner_time_to_wet(beta_deg, V, half_beam), 400)
-    for name, (s_face, pressure) in sensor_series.items():
-        (line,) = ax_p.plot(tau * 1e3, np.asarray(pressure, dtype=float) / q, label=f"{name} sim")
+    # one colour per position along the face (a colour bar, not a legend entry per series: the
+    # wall-pressure profile has a series every dx)
+    import matplotlib as mpl
+
+    s_values = [float(s_face) for s_face, _ in sensor_series.values()] or [0.0]
+    norm = mpl.colors.Normalize(min(s_values), max(max(s_values), min(s_values) + 1e-9))
+    cmap = mpl.colormaps["viridis"]
+    for s_face, pressure in sensor_series.values():
+        color = cmap(norm(float(s_face)))
+        ax_p.plot(tau * 1e3, np.asarray(pressure, dtype=float) / q, color=color, lw=0.8)
         p_th = wagner_sensor_pressure(float(s_face), beta_deg, V, tau_th, rho)
-        ax_p.plot(tau_th * 1e3, p_th / q, ls="--", color=line.get_color(), label=f"{name} Wagner")
+        ax_p.plot(tau_th * 1e3, p_th / q, ls="--", color=color, lw=0.8)
+    ax_p.plot([], [], "k-", lw=0.8, label="simulation")
+    ax_p.plot([], [], "k--", lw=0.8, label="Wagner")
     ax_p.axhline(wag.cp_max, color="k", lw=0.8, ls=":", label="Wagner Cp_max")
     ax_p.set(xlabel="t - t_impact [ms]", ylabel=r"$C_p = p/(\rho V^2/2)$")
     ax_p.legend(fontsize="small")
+    fig.colorbar(mpl.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax_p, label="distance from the apex [m]")
     fig.suptitle(f"Constant-speed wedge entry, beta = {beta_deg:g} deg, V = {V:g} m/s")
     out = Path(path)
     fig.savefig(out, dpi=120)
