@@ -360,8 +360,8 @@ def zhou_metrics(
         time: sample times [s from release], increasing.
         probes: ``p_wall_016`` (required; pressure [Pa] on the impacted wall, sensor face centred
             0.2667 H above the floor), optional ``p_wall_016_top`` (the face with its top edge
-            there, see SENSOR_TOP_AT_016), ``p_wall_058`` (0.9733 H, compared with Buchner's P2, informational),
-            ``gauge_x3713`` / ``gauge_x4542`` (water height [m] at x = 3.713 H / 4.542 H).
+            there, see SENSOR_TOP_AT_016), ``p_wall_058`` (0.9733 H, compared with Buchner's P2,
+            informational), ``gauge_x3713`` / ``gauge_x4542`` (water height [m] at x = 3.713 H / 4.542 H).
         H: column height [m]; rho, g: density and gravity used for P* = p / (rho g H).
         L, x_wall: column width and impacted-wall position [m] (default 2H and 5.366 H), used only
             for the physical earliest-arrival gate.
