@@ -60,3 +60,18 @@ def test_validate_writes_metrics_and_names_missing_reference(tmp_path, monkeypat
     res = runner.invoke(app, ["validate", "dambreak_square", "--out", str(out)])
     assert res.exit_code == 2 and "reference data missing" in res.output and "mm1952" in res.output
     assert "Traceback" not in res.output
+
+
+def test_validate_dambreak_reports_both_sensor_placements(tmp_path):
+    """A coarse MARIN run past the first impact: both sensor faces are scored, the nominal one
+    decides all_pass, and the top-edge face (lower on the wall) sees the water first."""
+    out = tmp_path / "db"
+    res = CliRunner().invoke(app, ["validate", "dambreak", "-r", "10", "--t-end", "1.0", "--out", str(out),
+                                   "-q", "--no-plots"])
+    assert res.exit_code == 0, res.output
+    assert "sensor top at 0.16 m" in res.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    nominal, top = metrics["simulated"], metrics["sensor_top_at_016"]["simulated"]
+    assert top["first_impact_tstar"] is not None and nominal["first_impact_tstar"] is not None
+    assert top["first_impact_tstar"] <= nominal["first_impact_tstar"]
+    assert set(metrics["sensor_top_at_016"]["plateau_mean_Pstar"]) == {"buchner2002", "zhou1999"}
