@@ -109,7 +109,8 @@ def load_checkpoint(sim: Simulation, path) -> dict:
             st.body.pos.assign(f["body_pos"][()])
             st.body.vel.assign(f["body_vel"][()])
         sim.solver.wall_reflections.assign(f["wall_reflections"][()])
-        sim.solver.body_reflections.assign(f["body_reflections"][()])
+        if "body_reflections" in f:  # absent in checkpoints written before the body safeguard
+            sim.solver.body_reflections.assign(f["body_reflections"][()])
         st.time = float(f.attrs["time"])
         st.step = int(f.attrs["step"])
         st.dt_prev = float(f.attrs["dt_prev"])
