@@ -13,6 +13,8 @@ dropped: beyond the body there is air, or water that sees the body's other face.
 The ghost velocity reverses the normal velocity relative to the moving face:
 u_g = u_a - 2((u_a - u_w) . n) n.
 """
+import functools
+
 import warp as wp
 
 from .eos import TaitEOS
@@ -41,12 +43,8 @@ class BodyFaces:
     bin_width: float
 
 
-_CACHE = {}
-
-
+@functools.cache
 def body_ghost_kernel(hydrostatic: bool):
-    if hydrostatic in _CACHE:
-        return _CACHE[hydrostatic]
     ghost_state = ghost_state_func(hydrostatic)
 
     @wp.kernel(module="unique")
@@ -95,7 +93,6 @@ def body_ghost_kernel(hydrostatic: bool):
                         vg = reflect_velocity(nb.v[a], body_vel[k], n)
                         emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], nb.m[a], k, f)
 
-    _CACHE[hydrostatic] = mirror_fluid_about_bodies
     return mirror_fluid_about_bodies
 
 

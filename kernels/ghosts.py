@@ -11,6 +11,8 @@ Pressure of a ghost, two variants (DESIGN.md section 1):
                fluid sees the hydrostatic pressure continued through the wall and the bottom
                layer is held up instead of sagging through the floor.
 """
+import functools
+
 import warp as wp
 
 from .eos import TaitEOS, tait_density
@@ -49,14 +51,9 @@ def reflect_velocity(u: wp.vec2, u_wall: wp.vec2, n: wp.vec2) -> wp.vec2:
     return u - 2.0 * wp.dot(u - u_wall, n) * n
 
 
-_CACHE = {}
-_STATE_FUNCS = {}
-
-
+@functools.cache
 def ghost_state_func(hydrostatic: bool):
     """wp.func (eos, g, x_a, x_g, rho_a, P_a) -> (rho_g, P_g) of the chosen ghost-pressure variant."""
-    if hydrostatic in _STATE_FUNCS:
-        return _STATE_FUNCS[hydrostatic]
 
     @wp.func
     def ghost_state(eos: TaitEOS, gravity: wp.vec2, xa: wp.vec2, xg: wp.vec2, rho_a: float, p_a: float):
@@ -65,17 +62,15 @@ def ghost_state_func(hydrostatic: bool):
             return wp.vec2(tait_density(eos, p_g), p_g)
         return wp.vec2(rho_a, p_a)
 
-    _STATE_FUNCS[hydrostatic] = ghost_state
     return ghost_state
 
 
+@functools.cache
 def wall_ghost_kernel(hydrostatic: bool):
     """Ghosts about straight static walls given as lines (point, inward unit normal). The sources
     are the fluid and the body ghosts: a body ghost near a wall gets its image too (method of
     images), which is what makes a symmetry plane through a body exact. An image keeps the owner of
     its source (fluid images are wall ghosts, body-ghost images stay with their body)."""
-    if hydrostatic in _CACHE:
-        return _CACHE[hydrostatic]
     ghost_state = ghost_state_func(hydrostatic)
 
     @wp.kernel(module="unique")
@@ -123,7 +118,6 @@ def wall_ghost_kernel(hydrostatic: bool):
                 vg = reflect_velocity(reflect_velocity(va, zero, ni), zero, nj)
                 emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], m_a, owner, nb.face[a])
 
-    _CACHE[hydrostatic] = mirror_fluid_about_walls
     return mirror_fluid_about_walls
 
 

@@ -9,6 +9,8 @@ neighbours, in spray or at a sharp free-surface tip); there the zeroth-order She
 rho_a = sum_b m_b W_ab / sum_b (m_b/rho_b) W_ab is used instead. In one pass we accumulate A and
 s = sum_b m_b W_ab p_ab, since rho_a = beta . s.
 """
+import functools
+
 import warp as wp
 
 from .neighbours import NeighbourSet, planar
@@ -17,12 +19,9 @@ from .neighbours import NeighbourSet, planar
 # percent of that marks a near-singular moment matrix.
 MLS_MIN_DETERMINANT = wp.constant(2.5e-4)
 
-_CACHE = {}
 
-
+@functools.cache
 def mls_density_kernel(smoothing):
-    if smoothing.name in _CACHE:
-        return _CACHE[smoothing.name]
     w = smoothing.w
 
     @wp.kernel(module="unique")
@@ -54,5 +53,4 @@ def mls_density_kernel(smoothing):
             rho_out[a] = s[0] / moment[0, 0]
             used_shepard[a] = 1
 
-    _CACHE[smoothing.name] = mls_density
     return mls_density

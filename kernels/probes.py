@@ -1,4 +1,5 @@
 """Probe kernels: pressure at points, free-surface height at wave gauges, extreme positions."""
+import functools
 import math
 
 import warp as wp
@@ -10,14 +11,11 @@ from .neighbours import OWNER_FLUID, NeighbourSet, planar
 DRY_COVERAGE = wp.constant(0.5)
 SQRT_PI = wp.constant(math.sqrt(math.pi))
 
-_CACHE = {}
 
-
+@functools.cache
 def shepard_pressure_kernel(smoothing):
     """P(x) = sum_b V_b P_b W(x - x_b) / sum_b V_b W(x - x_b) over fluid and ghosts (Shepard).
     The kernel coverage sum_b V_b W(x - x_b) is written too: it is 1 where the support is full."""
-    if smoothing.name in _CACHE:
-        return _CACHE[smoothing.name]
     w = smoothing.w
 
     @wp.kernel(module="unique")
@@ -43,7 +41,6 @@ def shepard_pressure_kernel(smoothing):
         else:
             pressure[i] = 0.0
 
-    _CACHE[smoothing.name] = shepard_pressure
     return shepard_pressure
 
 

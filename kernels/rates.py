@@ -21,19 +21,17 @@ smoothing function, on whether the scene has viscosity (alpha or beta > 0), dens
 fluid particle exchanges with a body's ghosts is also binned along the faces (bins of one dx):
 that is the wall pressure consistent with the body force.
 """
+import functools
+
 import warp as wp
 
 from .bodies import BodyFaces
 from .eos import TaitEOS, tait_sound_speed
 from .neighbours import NeighbourSet, planar
 
-_CACHE = {}
 
-
+@functools.cache
 def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, diffusion: bool = False):
-    key = (smoothing.name, viscosity, body_coupling, diffusion)
-    if key in _CACHE:
-        return _CACHE[key]
     dw = smoothing.dw
 
     @wp.kernel(module="unique")
@@ -113,5 +111,4 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         accel[a] = acc + gravity
         mu_max[a] = mu_abs_max
 
-    _CACHE[key] = continuity_momentum
     return continuity_momentum
