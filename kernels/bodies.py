@@ -177,10 +177,9 @@ def reflect_out_of_bodies(
         if depth < 0.0:
             n = faces.normal[nearest]
             xi = xi - 2.0 * depth * n
-            vi = v[i]
-            vn = wp.dot(vi - body_vel[k], n)
+            vn = wp.dot(v[i] - body_vel[k], n)
             if vn < 0.0:
-                v[i] = vi - 2.0 * vn * n
+                v[i] = reflect_velocity(v[i], body_vel[k], n)
                 wp.atomic_add(impulse, k, (2.0 * particle_mass[i] * vn) * n)
             wp.atomic_add(reflections, 0, 1)
     x[i] = xi

@@ -139,9 +139,7 @@ def reflect_through_walls(
         d = wp.dot(xi - plane_point[k], n)
         if d < 0.0:
             xi = xi - 2.0 * d * n
-            vi = v[i]
-            vn = wp.dot(vi, n)
-            if vn < 0.0:
-                v[i] = vi - 2.0 * vn * n
+            if wp.dot(v[i], n) < 0.0:
+                v[i] = reflect_velocity(v[i], wp.vec2(0.0, 0.0), n)
             wp.atomic_add(reflections, 0, 1)
     x[i] = xi

@@ -315,16 +315,14 @@ def _loop(sim, outputs: _Outputs, progress: bool, compile_time: float, next_flus
             pass
         if outputs.frames is not None:
             outputs.frames.close()
-        reflections = int(sim.solver.wall_reflections.numpy()[0])
-        body_reflections = int(sim.solver.body_reflections.numpy()[0])
+        reflections = sim.solver.reflection_counts()
         outputs.h5.set_attrs(status=status, steps=st.step, wall_time_s=wall(), particles_outside=outside,
-                             wall_reflections=reflections, body_reflections=body_reflections)
+                             **reflections)
         outputs.h5.close()
 
     result = RunResult(out_dir=out_dir, status=status, steps=st.step, sim_time=st.time,
                        wall_time_s=wall(), compile_time_s=compile_time, particle_count=sim.model.n_fluid,
-                       particles_outside=outside, wall_reflections=reflections,
-                       body_reflections=body_reflections, evaluations=sim.evaluations)
+                       particles_outside=outside, **reflections, evaluations=sim.evaluations)
     if status != "completed":
         hint = " Continue it with `warpsph resume " + str(out_dir) + "`." if (out_dir / "checkpoint.h5").exists() else ""
         raise RunStopped(f"{message} at t = {st.time:.6g} s (step {st.step}); the files written so far "

@@ -6,7 +6,7 @@ from .config import Scene
 from .integrators import INTEGRATORS
 from .model import build_model
 from .probes import ProbeSet
-from .solver import Solver
+from .solver import REFLECTION_COUNTERS, Solver
 from .state import initial_state
 from .warp_setup import init_warp
 
@@ -88,8 +88,8 @@ def save_checkpoint(sim: Simulation, path, extra: dict) -> None:
         if st.body is not None:
             f["body_pos"] = st.body.pos.numpy()
             f["body_vel"] = st.body.vel.numpy()
-        f["wall_reflections"] = sim.solver.wall_reflections.numpy()
-        f["body_reflections"] = sim.solver.body_reflections.numpy()
+        for name in REFLECTION_COUNTERS:
+            f[name] = getattr(sim.solver, name).numpy()
         f.attrs.update(time=st.time, step=st.step, dt_prev=st.dt_prev, history=json.dumps(st.history),
                        evaluations=sim.evaluations, extra=json.dumps(extra))
     os.replace(tmp, path)
@@ -108,9 +108,9 @@ def load_checkpoint(sim: Simulation, path) -> dict:
         if st.body is not None:
             st.body.pos.assign(f["body_pos"][()])
             st.body.vel.assign(f["body_vel"][()])
-        sim.solver.wall_reflections.assign(f["wall_reflections"][()])
-        if "body_reflections" in f:  # absent in checkpoints written before the body safeguard
-            sim.solver.body_reflections.assign(f["body_reflections"][()])
+        for name in REFLECTION_COUNTERS:
+            if name in f:  # body_reflections is absent in checkpoints written before the body safeguard
+                getattr(sim.solver, name).assign(f[name][()])
         st.time = float(f.attrs["time"])
         st.step = int(f.attrs["step"])
         st.dt_prev = float(f.attrs["dt_prev"])

@@ -19,6 +19,7 @@ from .kernels.neighbours import OWNER_FLUID, NeighbourSet
 from .model import Model
 
 GHOST_GROWTH = 1.5
+REFLECTION_COUNTERS = ("wall_reflections", "body_reflections")
 
 
 def _slices(n: int, parts: int):
@@ -72,6 +73,7 @@ class Solver:
         self.rho_scratch = wp.zeros(n, dtype=float, device=dev)
         self.used_shepard = wp.zeros(n, dtype=int, device=dev)
         self.health_counts = wp.zeros(3, dtype=int, device=dev)
+        # impermeability safeguard counters (see enforce_impermeability), one per kind of boundary
         self.wall_reflections = wp.zeros(1, dtype=int, device=dev)
         self.body_reflections = wp.zeros(1, dtype=int, device=dev)
 
@@ -234,6 +236,10 @@ class Solver:
                       inputs=[self.body_motion, self.body_mass, self.body_impulse, wp.vec2(*m.force_factor),
                               body.vel], device=m.device)
 
+    def reflection_counts(self) -> dict:
+        """How often the impermeability safeguard fired so far, by kind of boundary."""
+        return {name: int(getattr(self, name).numpy()[0]) for name in REFLECTION_COUNTERS}
+
     # -- health ---------------------------------------------------------------------------------
     def health(self, x: wp.array, v: wp.array, rho: wp.array) -> dict:
         m = self.model
@@ -244,5 +250,4 @@ class Solver:
                           self.health_counts], device=m.device)
         c = self.health_counts.numpy()
         return {"nonfinite": int(c[0]), "outside": int(c[1]), "density_out_of_range": int(c[2]),
-                "wall_reflections": int(self.wall_reflections.numpy()[0]),
-                "body_reflections": int(self.body_reflections.numpy()[0])}
+                **self.reflection_counts()}
