@@ -14,7 +14,6 @@ class ProbeSet:
     Only the kinds a scene uses are launched."""
 
     def __init__(self, model, specs, sensor_names=()):
-        self.built_neighbours = False  # whether the last sample rebuilt the neighbour set
         self.model = model
         dev = model.device
         self.names = [p.name for p in specs] + list(sensor_names)
@@ -43,6 +42,8 @@ class ProbeSet:
         self._extreme_out = wp.zeros(1, dtype=float, device=dev)
         self._shepard = probe_kernels.shepard_pressure_kernel(model.smoothing)
         self.bodies = BodyMonitor(model) if model.bodies is not None else None
+        # whether a sample rebuilds the neighbour set (a scene with nothing to measure skips it)
+        self.builds_neighbours = bool(self.names) or self.bodies is not None
         for name in sensor_names:
             self.units[name] = "Pa"
 
@@ -53,11 +54,9 @@ class ProbeSet:
         """One sample of every probe for the current state (the neighbour set is rebuilt from it)."""
         m = self.model
         out = np.zeros(len(self.names))
-        self.built_neighbours = False
-        if not self.names and self.bodies is None:
+        if not self.builds_neighbours:
             return out
         solver.build_neighbours(state.x, state.v, state.rho, state.body)
-        self.built_neighbours = True
         if self.bodies is not None:
             sensors = self.bodies.sample(solver, state)
             out[len(self.names) - len(sensors):] = sensors

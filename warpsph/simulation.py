@@ -50,7 +50,7 @@ class Simulation:
         first evaluation of the next advance(): between the two, change the state only through
         advance() (assigning to the state arrays in between would leave that evaluation a stale set)."""
         values = self.probes.sample(self.solver, self.state)
-        if self.probes.built_neighbours:
+        if self.probes.builds_neighbours:
             self.solver.reuse_neighbours_once()
         return values
 

@@ -98,7 +98,7 @@ def test_reusing_the_probe_neighbour_set_changes_nothing():
         a = reusing.sample_probes()  # marks the set for reuse
         b = rebuilding.probes.sample(rebuilding.solver, rebuilding.state)  # does not
         assert np.array_equal(a, b)
-    assert reusing.probes.built_neighbours
+    assert reusing.probes.builds_neighbours
     assert rebuilding.solver.neighbour_builds - reusing.solver.neighbour_builds == steps - 1
     assert reusing.state.body.pos.numpy()[0][1] < scene.fluid.depth - 0.005  # in the water
     assert np.array_equal(reusing.state.x.numpy(), rebuilding.state.x.numpy())
