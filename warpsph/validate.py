@@ -14,13 +14,14 @@ from .io.hdf5 import read_probes
 from .validation.signal import moving_average
 
 
-def _row(label, entry, fmt="{:.3f}"):
-    def f(v):
-        return "-" if v is None else fmt.format(v)
+def _value(v, fmt="{:.3f}") -> str:
+    return "-" if v is None else fmt.format(v)
 
+
+def _row(label, entry, fmt="{:.3f}"):
     ok = entry.get("pass")
-    return (label, f(entry.get("reference")), f(entry.get("simulated")),
-            f(entry.get("error")) + (" (rel)" if entry.get("error_kind") == "relative" else ""),
+    return (label, _value(entry.get("reference"), fmt), _value(entry.get("simulated"), fmt),
+            _value(entry.get("error"), fmt) + (" (rel)" if entry.get("error_kind") == "relative" else ""),
             "-" if ok is None else ("pass" if ok else "FAIL"))
 
 
@@ -40,13 +41,9 @@ def validate_dambreak(data: dict, run_dir: Path, plots: bool) -> tuple[dict, lis
                            ("plateau_mean_Pstar", "plateau mean P* (t* 3-5.5)")):
             for ref, entry in block[key].items():
                 rows.append(_row(f"{sensor}: {label} vs {ref}", entry))
-
-    def value(v):
-        return "-" if v is None else f"{v:.3f}"
-
     for label, summary in metrics["marrone2011_deltaSPH"].items():
         rows.append((f"delta-SPH {label} (Marrone 2011): first peak P* / plateau P*", "-",
-                     f"{value(summary.get('peak_Pstar'))} / {value(summary.get('plateau_mean_Pstar'))}", "-", "-"))
+                     f"{_value(summary.get('peak_Pstar'))} / {_value(summary.get('plateau_mean_Pstar'))}", "-", "-"))
     for key, gauge in metrics.get("gauges", {}).items():
         for name, entry in gauge.items():
             if isinstance(entry, dict) and "simulated" in entry:
