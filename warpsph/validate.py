@@ -141,8 +141,11 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
         rows.append(("peak deceleration [m/s^2] (5 ms average) vs momentum theory", f"{fd['peak_deceleration_theory']:.2f}",
                      f"{fd['peak_deceleration_sim']:.2f}", f"{fd['peak_deceleration_rel_error']:+.3f} (rel)",
                      "pass" if ok_a else "FAIL"))
-        rows.append(("time of peak after impact [s]", f"{fd['t_peak_theory']:.4f}", f"{fd['t_peak_sim']:.4f}",
+        rows.append((f"time of peak after impact [s] (parabola through the top {1 - fd['t_peak_fit_level']:.0%})",
+                     f"{fd['t_peak_theory']:.4f}", f"{fd['t_peak_sim']:.4f}",
                      f"{fd['t_peak_rel_error']:+.3f} (rel)", "pass" if ok_t else "FAIL"))
+        rows.append(("time of the largest sample after impact [s]", f"{fd['t_peak_argmax_theory']:.4f}",
+                     f"{fd['t_peak_argmax_sim']:.4f}", f"{fd['t_peak_argmax_rel_error']:+.3f} (rel)", "-"))
         rows.append(("peak deceleration unfiltered [m/s^2]", "-", f"{raw['peak_deceleration_sim']:.2f}", "-", "-"))
         sensors = {}
         t_probe = probes["time"]

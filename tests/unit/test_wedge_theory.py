@@ -232,7 +232,26 @@ def test_free_drop_metrics_on_theory_series():
                               acceleration_positive_down=False)
     assert m["peak_deceleration_ratio"] == pytest.approx(1.0, rel=1e-3)
     assert abs(m["t_peak_rel_error"]) < 1e-2
+    assert abs(m["t_peak_argmax_rel_error"]) < 1e-2
     json.dumps(m, allow_nan=False)
+
+
+@pytest.mark.parametrize("phase", np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False))
+def test_fitted_peak_time_is_stable_under_acoustic_ringing(phase):
+    # 5 % ringing at a 3 ms period (the wetted region's acoustic period) moves the arg-max of the
+    # flat-topped theory curve by up to ~15 %; the parabola vertex moves by a few percent.
+    res = th.free_drop_momentum_theory(BETA, M, V0, BEAM, RHO, g=9.81, dt=2e-6)
+    decel = -np.asarray(res.acceleration)
+    clean = val.fitted_peak_time(res.t, decel, res.t_chine)
+    ringing = decel * (1.0 + 0.05 * np.sin(2.0 * np.pi * res.t / 3e-3 + phase))
+    assert val.fitted_peak_time(res.t, ringing, res.t_chine) == pytest.approx(clean, rel=0.05)
+
+
+def test_fitted_peak_time_of_a_parabola_is_its_vertex():
+    t = np.linspace(0.0, 1.0, 201)
+    assert val.fitted_peak_time(t, 1.0 - (t - 0.37) ** 2, 1.0, level=0.9) == pytest.approx(0.37, abs=1e-9)
+    # A monotonic rise has no interior peak: the last sample is returned.
+    assert val.fitted_peak_time(t, t, 1.0) == pytest.approx(1.0)
 
 
 # ------------------------------------------------------------------ plots (optional)

@@ -88,8 +88,9 @@ def test_half_and_full_domain_agree_on_the_slamming_force(name):
 def test_reusing_the_probe_neighbour_set_changes_nothing():
     """A probe sample builds the neighbour set from the state; the next step's first evaluation
     keeps it instead of rebuilding it. The run must be bit-identical to one that rebuilds."""
+    # c0 = 60 m/s (half the scene's) doubles the step, so 150 steps reach the water
     scene = load_scene_file(scene_path("wedge15"), ["numerics.resolution=40", "numerics.cpu_threads=1",
-                                                    "parameters.gap=0.02"])
+                                                    "parameters.gap=0.02", "fluid.sound_speed=60"])
     reusing, rebuilding = Simulation(scene), Simulation(scene)
     steps = 150  # the apex is 8 mm (a third of dx) into the water by then
     for _ in range(steps):

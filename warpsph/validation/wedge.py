@@ -159,13 +159,46 @@ def constant_speed_metrics(
     return result
 
 
-def _peak_deceleration(tau: np.ndarray, a_down: np.ndarray, t_end: float) -> tuple[float, float]:
-    """(peak deceleration magnitude, its time after impact) over 0 <= tau <= t_end."""
+# Momentum theory's deceleration stays within 3 % of its peak from 0.83 to 1.21 t_peak (15 and 25
+# deg alike), so the arg-max of a simulated curve that rings by a few percent can land anywhere in
+# that band: its time is ill-conditioned. The judged peak time is the vertex of a least-squares
+# parabola through every sample within PEAK_FIT_LEVEL of the peak, computed the same way on the
+# theory curve; the arg-max times are reported beside it.
+PEAK_FIT_LEVEL = 0.8
+
+
+def _slam_window(tau: np.ndarray, t_end: float) -> np.ndarray:
     window = (tau >= 0.0) & (tau <= t_end)
     if not np.any(window):
         raise ValueError("no acceleration samples between t_impact and the chine-wetting time")
+    return window
+
+
+def _peak_deceleration(tau: np.ndarray, a_down: np.ndarray, t_end: float) -> tuple[float, float]:
+    """(peak deceleration magnitude, its time after impact) over 0 <= tau <= t_end."""
+    window = _slam_window(tau, t_end)
     idx = np.flatnonzero(window)[int(np.argmin(a_down[window]))]
     return float(-a_down[idx]), float(tau[idx])
+
+
+def fitted_peak_time(tau, decel, t_end: float, level: float = PEAK_FIT_LEVEL) -> float:
+    """Time of the maximum of the least-squares parabola through the samples of ``decel`` (over
+    0 <= tau <= t_end) that lie within ``level`` of its largest value. Falls back to the arg-max
+    when those samples do not form a peak (fewer than three, or no downward curvature)."""
+    tau, decel = np.asarray(tau, dtype=float), np.asarray(decel, dtype=float)
+    window = _slam_window(tau, t_end)
+    t_w, d_w = tau[window], decel[window]
+    top = d_w >= level * d_w.max()
+    t_argmax = float(t_w[int(np.argmax(d_w))])
+    if np.count_nonzero(top) < 3:
+        return t_argmax
+    # Centre and scale time so the normal equations stay well conditioned.
+    t0, scale = float(t_w[top].mean()), float(np.ptp(t_w[top])) or 1.0
+    c2, c1, _c0 = np.polyfit((t_w[top] - t0) / scale, d_w[top], 2)
+    if c2 >= 0.0:
+        return t_argmax
+    vertex = t0 - scale * c1 / (2.0 * c2)
+    return float(np.clip(vertex, t_w[top].min(), t_w[top].max()))
 
 
 def free_drop_metrics(
@@ -197,7 +230,9 @@ def free_drop_metrics(
         theory_dt: RK4 step for the theory; default resolves the slamming phase in ~20 000 steps.
 
     Returns (JSON-serialisable): simulated and theoretical peak deceleration [m/s^2] and its time
-    after impact [s], their ratios and relative errors, and the theoretical chine time.
+    after impact [s] (``t_peak_*``: the vertex of :func:`fitted_peak_time`, on both curves;
+    ``t_peak_argmax_*``: the sample of largest deceleration), their ratios and relative errors,
+    and the theoretical chine time.
     """
     t, a = _as_series(time, acceleration, "acceleration")
     a_down = a if acceleration_positive_down else -a
@@ -210,8 +245,11 @@ def free_drop_metrics(
         beta_deg, M, V0, beam, rho=rho, g=g, include_gravity=include_gravity, dt=theory_dt
     )
     tau = t - float(t_impact)
-    sim_peak, sim_t = _peak_deceleration(tau, a_down, theory.t_chine * float(window_end_factor))
-    th_peak, th_t = theory.peak_deceleration, theory.t_peak
+    t_end = theory.t_chine * float(window_end_factor)
+    sim_peak, sim_t_argmax = _peak_deceleration(tau, a_down, t_end)
+    th_peak, th_t_argmax = theory.peak_deceleration, theory.t_peak
+    sim_t = fitted_peak_time(tau, -a_down, t_end)
+    th_t = fitted_peak_time(theory.t, -np.asarray(theory.acceleration), theory.t_chine)
 
     def rel(sim: float, ref: float) -> float:
         return (sim - ref) / ref if ref != 0.0 else math.inf
@@ -234,6 +272,10 @@ def free_drop_metrics(
         "t_peak_theory": th_t,
         "t_peak_ratio": sim_t / th_t if th_t > 0 else math.inf,
         "t_peak_rel_error": rel(sim_t, th_t),
+        "t_peak_fit_level": PEAK_FIT_LEVEL,
+        "t_peak_argmax_sim": sim_t_argmax,
+        "t_peak_argmax_theory": th_t_argmax,
+        "t_peak_argmax_rel_error": rel(sim_t_argmax, th_t_argmax),
     }
 
 
