@@ -163,7 +163,8 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
         metrics["pass"] = bool(ok_a and ok_t)
         if plots:
             plot_free_drop(run_dir / "free_drop.png", t, body["acceleration"][:, 1], beta, spec["mass"], v_imp, beam,
-                           rho, g, t_imp, acceleration_positive_down=False)
+                           rho, g, t_imp, acceleration_positive_down=False, averaged=a,
+                           peak_times=(fd["t_peak_sim"], fd["t_peak_theory"]))
     else:
         V = -spec["velocity"][1]
         # the wall pressure along face 0 (bins of the exchanged force), 0.5 ms averages

@@ -263,3 +263,9 @@ def test_plots_write_png(tmp_path):
     res = th.free_drop_momentum_theory(BETA, M, V0, BEAM, RHO, dt=1e-5)
     out = val.plot_free_drop(tmp_path / "fd.png", res.t, res.acceleration, BETA, M, V0, BEAM, RHO, 9.81, 0.0)
     assert out.stat().st_size > 0
+    out = val.plot_free_drop(tmp_path / "fd_avg.png", res.t, res.acceleration, BETA, M, V0, BEAM, RHO, 9.81, 0.0,
+                             averaged=res.acceleration, peak_times=(res.t_peak, res.t_peak))
+    assert out.stat().st_size > 0
+    with pytest.raises(ValueError, match="averaged"):
+        val.plot_free_drop(tmp_path / "bad.png", res.t, res.acceleration, BETA, M, V0, BEAM, RHO, 9.81, 0.0,
+                           averaged=res.acceleration[:-1])

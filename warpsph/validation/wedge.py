@@ -356,20 +356,31 @@ def plot_free_drop(
     t_impact: float,
     *,
     acceleration_positive_down: bool = True,
+    averaged=None,
+    peak_times: tuple[float, float] | None = None,
 ) -> Path:
-    """PNG: simulated vertical acceleration vs momentum theory (positive downward)."""
+    """PNG: simulated vertical acceleration vs momentum theory (positive downward), with the
+    time-averaged simulated series (same sign convention as ``acceleration``) and the judged
+    peak times (simulation, theory; after impact) if given."""
     t, a = _as_series(time, acceleration, "acceleration")
-    a_down = a if acceleration_positive_down else -a
+    sign = 1.0 if acceleration_positive_down else -1.0
+    a_down = sign * a
     zeta_chine = 0.5 * float(beam) / wagner_wetting_factor(beta_deg)
     theory = free_drop_momentum_theory(
         beta_deg, mass_per_length, V0, beam, rho=rho, g=g, dt=zeta_chine / (float(V0) * 20_000)
     )
     fig, (ax,) = _new_figure(1)
-    ax.plot((t - float(t_impact)) * 1e3, a_down, label="simulation")
+    ax.plot((t - float(t_impact)) * 1e3, a_down, lw=0.5, label="simulation")
+    if averaged is not None:
+        _, a_avg = _as_series(time, averaged, "averaged")
+        ax.plot((t - float(t_impact)) * 1e3, sign * a_avg, label="simulation, averaged")
     ax.plot(theory.t * 1e3, theory.acceleration, "k--", label="momentum theory (Wagner c)")
+    if peak_times is not None:
+        for t_peak, style, who in zip(peak_times, ("-", "--"), ("simulation", "theory")):
+            ax.axvline(t_peak * 1e3, color="tab:red", lw=0.8, ls=style, label=f"time of peak ({who})")
     ax.axvline(theory.t_chine * 1e3, color="grey", lw=0.8, ls=":", label="chine wets (theory)")
     ax.set(xlabel="t - t_impact [ms]", ylabel="acceleration, + down [m/s$^2$]")
-    ax.legend()
+    ax.legend(fontsize="small", ncols=2, loc="upper right", framealpha=0.8)
     fig.suptitle(f"Free-drop wedge, beta = {beta_deg:g} deg, M = {mass_per_length:g} kg/m, V0 = {V0:g} m/s")
     out = Path(path)
     fig.savefig(out, dpi=120)
