@@ -130,11 +130,9 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
                  f"{f_mx.mean():.0f} / {f_p.mean():.0f}", f"ratio {metrics['force_pressure_over_momentum']:.2f}", "-"))
     if spec["motion"] == "free_drop":
         a = moving_average(t, body["acceleration"][:, 1], ACCEL_FILTER_S)
-        fd = free_drop_metrics(t, a, beta, spec["mass"], v_imp, beam, rho, g, t_imp, acceleration_positive_down=False)
-        raw = free_drop_metrics(t, body["acceleration"][:, 1], beta, spec["mass"], v_imp, beam, rho, g, t_imp,
-                                acceleration_positive_down=False)
+        fd = free_drop_metrics(t, a, beta, spec["mass"], v_imp, beam, rho, g, t_imp, acceleration_positive_down=False,
+                               unfiltered=body["acceleration"][:, 1])
         fd["acceleration_filter_s"] = ACCEL_FILTER_S
-        fd["peak_deceleration_sim_unfiltered"] = raw["peak_deceleration_sim"]
         metrics["free_drop"] = fd
         ok_a = abs(fd["peak_deceleration_rel_error"]) <= 0.2
         ok_t = abs(fd["t_peak_rel_error"]) <= 0.2
@@ -146,7 +144,7 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
                      f"{fd['t_peak_rel_error']:+.3f} (rel)", "pass" if ok_t else "FAIL"))
         rows.append(("time of the largest sample after impact [s]", f"{fd['t_peak_argmax_theory']:.4f}",
                      f"{fd['t_peak_argmax_sim']:.4f}", f"{fd['t_peak_argmax_rel_error']:+.3f} (rel)", "-"))
-        rows.append(("peak deceleration unfiltered [m/s^2]", "-", f"{raw['peak_deceleration_sim']:.2f}", "-", "-"))
+        rows.append(("peak deceleration unfiltered [m/s^2]", "-", f"{fd['peak_deceleration_sim_unfiltered']:.2f}", "-", "-"))
         sensors = {}
         t_probe = probes["time"]
         for s in spec["sensors"]:

@@ -233,7 +233,13 @@ def test_free_drop_metrics_on_theory_series():
     assert m["peak_deceleration_ratio"] == pytest.approx(1.0, rel=1e-3)
     assert abs(m["t_peak_rel_error"]) < 1e-2
     assert abs(m["t_peak_argmax_rel_error"]) < 1e-2
+    assert "peak_deceleration_sim_unfiltered" not in m
     json.dumps(m, allow_nan=False)
+    # the series given as raw beside a scaled copy: its peak is reported unfiltered
+    m = val.free_drop_metrics(time, -0.5 * res.acceleration, BETA, M, V0, BEAM, RHO, g, t0,
+                              acceleration_positive_down=False, unfiltered=-res.acceleration)
+    assert m["peak_deceleration_sim_unfiltered"] == pytest.approx(res.peak_deceleration, rel=1e-3)
+    assert m["peak_deceleration_ratio"] == pytest.approx(0.5, rel=1e-3)
 
 
 @pytest.mark.parametrize("phase", np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False))

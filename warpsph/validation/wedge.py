@@ -216,6 +216,7 @@ def free_drop_metrics(
     include_gravity: bool = True,
     window_end_factor: float = 1.0,
     theory_dt: float | None = None,
+    unfiltered=None,
 ) -> dict:
     """Peak deceleration of a free-falling wedge against momentum theory (Wagner wetting).
 
@@ -228,6 +229,8 @@ def free_drop_metrics(
         time, acceleration: simulated series; acceleration positive downward unless
             ``acceleration_positive_down=False`` (e.g. a y-up solver output), then negated here.
         theory_dt: RK4 step for the theory; default resolves the slamming phase in ~20 000 steps.
+        unfiltered: when ``acceleration`` is a time average, the raw series (same times and sign
+            convention); its peak is reported as ``peak_deceleration_sim_unfiltered``.
 
     Returns (JSON-serialisable): simulated and theoretical peak deceleration [m/s^2] and its time
     after impact [s] (``t_peak_*``: the vertex of :func:`fitted_peak_time`, on both curves;
@@ -250,6 +253,11 @@ def free_drop_metrics(
     th_peak, th_t_argmax = theory.peak_deceleration, theory.t_peak
     sim_t = fitted_peak_time(tau, -a_down, t_end)
     th_t = fitted_peak_time(theory.t, -np.asarray(theory.acceleration), theory.t_chine)
+    extra = {}
+    if unfiltered is not None:
+        _, raw = _as_series(time, unfiltered, "unfiltered")
+        extra["peak_deceleration_sim_unfiltered"] = _peak_deceleration(
+            tau, raw if acceleration_positive_down else -raw, t_end)[0]
 
     def rel(sim: float, ref: float) -> float:
         return (sim - ref) / ref if ref != 0.0 else math.inf
@@ -276,6 +284,7 @@ def free_drop_metrics(
         "t_peak_argmax_sim": sim_t_argmax,
         "t_peak_argmax_theory": th_t_argmax,
         "t_peak_argmax_rel_error": rel(sim_t_argmax, th_t_argmax),
+        **extra,
     }
 
 
