@@ -32,7 +32,7 @@ from warpsph.config import read_scene_data, scene_from_dict
 from warpsph.io.hdf5 import read_probes
 from warpsph.runner import run
 from warpsph.scenes import scene_path
-from warpsph.validation.dambreak import (BUCHNER_P1, PLATEAU, _curve, _marrone_curves, time_average)
+from warpsph.validation.dambreak import (BUCHNER_P1, PLATEAU, reference_curve, marrone_curves, time_average)
 
 RESULTS = Path(__file__).parent / "results"
 HEIGHTS = (0.03, 0.08, 0.13, 0.19, 0.2667, 0.34, 0.45)  # y / H on the impacted wall
@@ -85,11 +85,11 @@ def summarise(out: Path, H: float, g: float, rho: float) -> dict:
 
 
 def reference_row() -> dict:
-    t, p = _curve(BUCHNER_P1, "t_star", "P_star")
+    t, p = reference_curve(BUCHNER_P1, "t_star", "P_star")
     row = {"variant": "experiment (Buchner 2002; Zhou 1999 gauge)",
            "plateau_P*_sensor_centred": round(time_average(t, p, *PLATEAU), 3),
            "P*_sensor_centred_t*2.6-3": round(time_average(t, p, *AFTER_IMPACT), 3)}
-    tg, hg = _curve(GAUGE[1], "t_star", "h_over_H")
+    tg, hg = reference_curve(GAUGE[1], "t_star", "h_over_H")
     for ts in ARRIVAL_TSTAR:
         row[f"h/H_gauge4542_t*{ts:g}"] = round(float(np.interp(ts, tg, hg)), 3)
     return row
@@ -116,7 +116,7 @@ def main(argv=None):
         rows.append(row)
         print(row, flush=True)
     rows.append(reference_row())
-    marrone = _marrone_curves()
+    marrone = marrone_curves()
     for label, (t, p) in marrone.items():
         rows.append({"variant": f"delta-SPH {label} (Marrone 2011)",
                      "plateau_P*_sensor_centred": round(time_average(t, p, *PLATEAU), 3),

@@ -115,7 +115,7 @@ def test_too_strong_pressure_fails_peak_and_plateau():
 
 def test_physical_gate_ignores_pre_arrival_noise_in_zhou_data():
     # Zhou's digitised trace exceeds P* = 0.05 at t* ~ 0.45, long before water can reach the wall.
-    t, p = vd._curve(vd.ZHOU_PRESSURE, "t_star", "P_star")
+    t, p = vd.reference_curve(vd.ZHOU_PRESSURE, "t_star", "P_star")
     assert vd.first_crossing(t, p, 0.05) < 1.0
     gate = vd.ritter_earliest_arrival(vd.MARIN_WALL_OVER_H)
     assert gate == pytest.approx(1.683)

@@ -125,7 +125,7 @@ def _load_reference(name: str) -> dict[str, np.ndarray]:
     return reference.load_csv(name)
 
 
-def _curve(name: str, t_col: str, v_col: str) -> tuple[np.ndarray, np.ndarray]:
+def reference_curve(name: str, t_col: str, v_col: str) -> tuple[np.ndarray, np.ndarray]:
     """(t, v) columns of a reference file, sorted by t, without NaN rows."""
     data = _load_reference(name)
     for col in (t_col, v_col):
@@ -299,7 +299,7 @@ def _pressure_criteria(sim: dict, experiments: dict) -> dict:
     return out
 
 
-def _marrone_curves() -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def marrone_curves() -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """The delta-SPH curves of Marrone et al. 2011 at P1, keyed by resolution label ("H40", ...)."""
     data = _load_reference(MARRONE_P1)
     prefix = "P_star_dSPH_"
@@ -312,7 +312,7 @@ def _marrone_curves() -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 def _gauge_metrics(t_star, h_over_H, x_over_H, ref_file, L_over_H) -> dict:
     """Arrival time and RMS height error of one water-level gauge against Zhou et al. (1999)."""
-    t_ref, h_ref = _curve(ref_file, "t_star", "h_over_H")
+    t_ref, h_ref = reference_curve(ref_file, "t_star", "h_over_H")
     gate = ritter_earliest_arrival(x_over_H, L_over_H)
     sim = h_over_H - _baseline(t_star, h_over_H, gate)
     ref = h_ref - _baseline(t_ref, h_ref, gate)
@@ -385,8 +385,8 @@ def zhou_metrics(
 
     sim = _impact_summary(t_star, np.asarray(probes["p_wall_016"], float) / scale, wall_gate)
     experiments = {
-        "buchner2002": _impact_summary(*_curve(BUCHNER_P1, "t_star", "P_star"), wall_gate),
-        "zhou1999": _impact_summary(*_curve(ZHOU_PRESSURE, "t_star", "P_star"), wall_gate),
+        "buchner2002": _impact_summary(*reference_curve(BUCHNER_P1, "t_star", "P_star"), wall_gate),
+        "zhou1999": _impact_summary(*reference_curve(ZHOU_PRESSURE, "t_star", "P_star"), wall_gate),
     }
     result: dict = {
         "inputs": {
@@ -404,7 +404,7 @@ def zhou_metrics(
         result["sensor_top_at_016"] = {"probe": SENSOR_TOP_AT_016, "simulated": sim_top,
                                        **_pressure_criteria(sim_top, experiments)}
     result["marrone2011_deltaSPH"] = {
-        label: _impact_summary(t, v, wall_gate) for label, (t, v) in _marrone_curves().items()
+        label: _impact_summary(t, v, wall_gate) for label, (t, v) in marrone_curves().items()
     }
     if "p_wall_058" in probes:
         result["upper_sensor"] = _upper_sensor_metrics(t_star, np.asarray(probes["p_wall_058"], float) / scale)
@@ -419,7 +419,7 @@ def zhou_metrics(
 def _upper_sensor_metrics(t_star, p_star) -> dict:
     """Maximum P* at 0.9733 H against Buchner's P2 (0.584 m) over the record up to t* = 7.
     Informational: the P2 signal is small (max P* ~ 0.24) and its sensor height is uncertain."""
-    t_ref, p_ref = _curve(BUCHNER_P2, "t_star", "P_star")
+    t_ref, p_ref = reference_curve(BUCHNER_P2, "t_star", "P_star")
 
     def peak(t, v):
         return window_peak(t, v, 0.0, 7.0)
@@ -445,7 +445,7 @@ def _front_fit(T_sim, Z_sim, ref_file: str) -> dict:
     and within the run, T = 0 excluded as it is the initial state); the admissible positive
     shift shrinks if the run does not extend far enough past the last point.
     """
-    T_ref, Z_ref = _curve(ref_file, "T", "Z")
+    T_ref, Z_ref = reference_curve(ref_file, "T", "Z")
     keep = (T_ref > 0) & (T_ref <= min(MM_T_MAX, T_sim[-1]))
     T_ref, Z_ref = T_ref[keep], Z_ref[keep]
     if T_ref.size < 3:
@@ -473,7 +473,7 @@ def _front_fit(T_sim, Z_sim, ref_file: str) -> dict:
 def _residual_fit(tau_sim, H_sim, ref_file: str, shift_tau: float) -> dict:
     """RMS (absolute, H* is already O(1)) of the residual column height against MM, unshifted and
     with the front's time shift converted to tau (tau = T / n)."""
-    tau_ref, H_ref = _curve(ref_file, "tau", "H")
+    tau_ref, H_ref = reference_curve(ref_file, "tau", "H")
     keep = (tau_ref > 0) & (tau_ref <= tau_sim[-1])
     tau_ref, H_ref = tau_ref[keep], H_ref[keep]
     if tau_ref.size == 0:
@@ -549,9 +549,9 @@ def plot_zhou(time, probes: Mapping[str, np.ndarray], H: float, path, rho: float
     t_star = np.asarray(time, float) * math.sqrt(g / H)
     fig, axes = _figure(2, 2, (11.0, 7.5))
     ax = axes[0, 0]
-    ax.plot(*_curve(BUCHNER_P1, "t_star", "P_star"), "k.", ms=3, label="Buchner 2002 (exp.)")
-    ax.plot(*_curve(ZHOU_PRESSURE, "t_star", "P_star"), "x", color="0.5", ms=3, label="Zhou 1999 (exp.)")
-    marrone = _marrone_curves()
+    ax.plot(*reference_curve(BUCHNER_P1, "t_star", "P_star"), "k.", ms=3, label="Buchner 2002 (exp.)")
+    ax.plot(*reference_curve(ZHOU_PRESSURE, "t_star", "P_star"), "x", color="0.5", ms=3, label="Zhou 1999 (exp.)")
+    marrone = marrone_curves()
     if "H320" in marrone:
         ax.plot(*marrone["H320"], "g--", lw=1, label=r"Marrone 2011 $\delta$-SPH H/dx=320")
     if "p_wall_016" in probes:
@@ -563,12 +563,12 @@ def plot_zhou(time, probes: Mapping[str, np.ndarray], H: float, path, rho: float
     # the acoustic spikes at first contact would otherwise set the scale
     ax.set(title="wall pressure at y = 0.2667 H", ylabel=r"$P^* = p/(\rho g H)$", ylim=(-0.3, 1.5))
     ax = axes[0, 1]
-    ax.plot(*_curve(BUCHNER_P2, "t_star", "P_star"), "k.", ms=3, label="Buchner 2002 P2 (exp.)")
+    ax.plot(*reference_curve(BUCHNER_P2, "t_star", "P_star"), "k.", ms=3, label="Buchner 2002 P2 (exp.)")
     if "p_wall_058" in probes:
         ax.plot(t_star, np.asarray(probes["p_wall_058"]) / (rho * g * H), "r-", lw=1.2, label="simulation")
     ax.set(title="wall pressure at y = 0.9733 H", ylabel=r"$P^* = p/(\rho g H)$")
     for ax, (key, (x, fname)) in zip(axes[1], ZHOU_GAUGES.items()):
-        ax.plot(*_curve(fname, "t_star", "h_over_H"), "k.", ms=3, label="Zhou 1999 (exp.)")
+        ax.plot(*reference_curve(fname, "t_star", "h_over_H"), "k.", ms=3, label="Zhou 1999 (exp.)")
         if key in probes:
             ax.plot(t_star, np.asarray(probes[key]) / H, "r-", lw=1.2, label="simulation")
         ax.set(title=f"water level at x = {x} H", ylabel="h / H")
@@ -592,8 +592,8 @@ def plot_martin_moyce(
     files = MM_FILES[n2_key]
     fig, axes = _figure(1, 2, (11.0, 4.5))
     ax = axes[0, 0]
-    ax.plot(*_curve(files["front"], "T", "Z"), "ko", ms=4, label=f"MM 1952 ({files['front']})")
-    ax.plot(*_curve(files["front_secondary"], "T", "Z"), "s", mfc="none", color="0.4", ms=4,
+    ax.plot(*reference_curve(files["front"], "T", "Z"), "ko", ms=4, label=f"MM 1952 ({files['front']})")
+    ax.plot(*reference_curve(files["front_secondary"], "T", "Z"), "s", mfc="none", color="0.4", ms=4,
             label=f"MM 1952 ({files['front_secondary']})")
     ax.plot(T, Z, "r-", lw=1.2, label="simulation")
     if shift_T is not None:
@@ -601,7 +601,7 @@ def plot_martin_moyce(
     ax.set(xlabel=r"$T = n t \sqrt{g/a}$", ylabel="Z = x / a", xlim=(0.0, 3.5),
            title=f"surge front, $n^2$ = {n2_key}")
     ax = axes[0, 1]
-    ax.plot(*_curve(files["residual"], "tau", "H"), "ko", ms=4, label=f"MM 1952 ({files['residual']})")
+    ax.plot(*reference_curve(files["residual"], "tau", "H"), "ko", ms=4, label=f"MM 1952 ({files['residual']})")
     ax.plot(tau, Hs, "r-", lw=1.2, label="simulation")
     ax.set(xlabel=r"$\tau = t \sqrt{g/a}$", ylabel=r"$H^* = \eta / (n^2 a)$", title="residual column height")
     for ax in axes.flat:
