@@ -6,7 +6,8 @@
 For each completed free-drop run (its files as `tools/convergence.py` leaves them) the body
 acceleration is averaged over the same 5 ms as in `warpsph validate` and divided by momentum
 theory's deceleration at the same time, while theory is above half its peak. The first dip is
-the first sample at which that ratio is more than DIP_FRACTION below its largest value so far. The
+the first sample at which both the averaged deceleration and that ratio are more than
+DIP_FRACTION below their largest values so far. The
 table gives its time after impact and the apex depth below the undisturbed surface then, in mm
 and in particle spacings dx, beside the apex depth at theory's peak time: a run whose first dip
 comes before theory's peak has its peak time decided by the dip. Written to
@@ -33,13 +34,16 @@ DIP_FRACTION = 0.25
 
 def first_dip(tau: np.ndarray, decel: np.ndarray, theory_tau: np.ndarray, theory_decel: np.ndarray) -> int | None:
     """Index of the first sample, while theory's deceleration is at least half its peak, at which
-    the ratio of the simulated to the theoretical deceleration is more than DIP_FRACTION below its
-    largest value so far (theory's own rise and decay do not count as a dip); None if none."""
+    the simulated deceleration is more than DIP_FRACTION below its own largest value so far and
+    its ratio to theory's is too below the ratio's largest value so far: the first condition
+    leaves out a ratio that falls only because the simulated rise led theory's, the second
+    theory's own decay. None if there is no such sample."""
     theory_at = np.interp(tau, theory_tau, theory_decel, left=0.0, right=0.0)
     window = theory_at >= 0.5 * theory_decel.max()
     ratio = np.where(window, decel / np.where(window, theory_at, 1.0), -np.inf)
-    running_max = np.maximum.accumulate(ratio)
-    hits = np.flatnonzero(window & (ratio < (1.0 - DIP_FRACTION) * running_max))
+    falls = (ratio < (1.0 - DIP_FRACTION) * np.maximum.accumulate(ratio)) & (
+        decel < (1.0 - DIP_FRACTION) * np.maximum.accumulate(np.where(window, decel, -np.inf)))
+    hits = np.flatnonzero(window & falls)
     return int(hits[0]) if hits.size else None
 
 
