@@ -24,9 +24,9 @@ import numpy as np
 
 from tables import write_table
 from warpsph.io.hdf5 import read_probes
-from warpsph.theory.wedge import free_drop_momentum_theory
 from warpsph.validate import ACCEL_FILTER_S
 from warpsph.validation.signal import moving_average
+from warpsph.validation.wedge import free_drop_theory
 
 RESULTS = Path(__file__).parent / "results"
 DIP_FRACTION = 0.25
@@ -65,9 +65,8 @@ def dip_row(run_dir: Path) -> dict | None:
     tau = t - metrics["t_impact"]
     decel = moving_average(t, body["acceleration"][:, 1], ACCEL_FILTER_S)  # y up: > 0 slows the fall
     apex_depth = scene["fluid"]["depth"] - body["position"][:, 1]  # the position is the apex's
-    theory = free_drop_momentum_theory(fd["beta_deg"], fd["mass_per_length"], fd["V0"], fd["beam"],
-                                       rho=fd["rho"], g=fd["g"], include_gravity=fd["include_gravity"],
-                                       dt=fd["t_chine_theory"] / 20_000)
+    theory = free_drop_theory(fd["beta_deg"], fd["mass_per_length"], fd["V0"], fd["beam"], fd["rho"], fd["g"],
+                              include_gravity=fd["include_gravity"])
     k = first_dip(tau, decel, np.asarray(theory.t), -np.asarray(theory.acceleration))
     depth_at_theory_peak = float(np.interp(theory.t_peak, tau, apex_depth))
     row = {"run": run_dir.name, "deadrise": fd["beta_deg"], "resolution": scene["numerics"]["resolution"],

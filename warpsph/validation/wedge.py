@@ -201,6 +201,18 @@ def fitted_peak_time(tau, decel, t_end: float, level: float = PEAK_FIT_LEVEL) ->
     return float(np.clip(vertex, t_w[top].min(), t_w[top].max()))
 
 
+def free_drop_theory(beta_deg: float, mass_per_length: float, V0: float, beam: float, rho: float, g: float,
+                     include_gravity: bool = True, dt: float | None = None):
+    """Momentum theory of the free drop (:func:`warpsph.theory.wedge.free_drop_momentum_theory`)
+    with the step the validation uses: by default ~20k RK4 steps up to chine wetting, accurate to
+    << 1e-3 and cheap in pure Python."""
+    if dt is None:
+        zeta_chine = 0.5 * float(beam) / wagner_wetting_factor(beta_deg)
+        dt = zeta_chine / (float(V0) * 20_000)
+    return free_drop_momentum_theory(beta_deg, mass_per_length, V0, beam, rho=rho, g=g,
+                                     include_gravity=include_gravity, dt=dt)
+
+
 def free_drop_metrics(
     time,
     acceleration,
@@ -240,13 +252,7 @@ def free_drop_metrics(
     t, a = _as_series(time, acceleration, "acceleration")
     a_down = a if acceleration_positive_down else -a
     M = float(mass_per_length)
-    if theory_dt is None:
-        # ~20k steps up to chine wetting: accurate to << 1e-3 and cheap in pure Python.
-        zeta_chine = 0.5 * float(beam) / wagner_wetting_factor(beta_deg)
-        theory_dt = zeta_chine / (float(V0) * 20_000)
-    theory = free_drop_momentum_theory(
-        beta_deg, M, V0, beam, rho=rho, g=g, include_gravity=include_gravity, dt=theory_dt
-    )
+    theory = free_drop_theory(beta_deg, M, V0, beam, rho, g, include_gravity=include_gravity, dt=theory_dt)
     tau = t - float(t_impact)
     t_end = theory.t_chine * float(window_end_factor)
     sim_peak, sim_t_argmax = _peak_deceleration(tau, a_down, t_end)
@@ -374,10 +380,7 @@ def plot_free_drop(
     t, a = _as_series(time, acceleration, "acceleration")
     sign = 1.0 if acceleration_positive_down else -1.0
     a_down = sign * a
-    zeta_chine = 0.5 * float(beam) / wagner_wetting_factor(beta_deg)
-    theory = free_drop_momentum_theory(
-        beta_deg, mass_per_length, V0, beam, rho=rho, g=g, dt=zeta_chine / (float(V0) * 20_000)
-    )
+    theory = free_drop_theory(beta_deg, mass_per_length, V0, beam, rho, g)
     fig, (ax,) = _new_figure(1)
     ax.plot((t - float(t_impact)) * 1e3, a_down, lw=0.5, label="simulation")
     if averaged is not None:
