@@ -24,6 +24,13 @@ from warpsph.validate import validate_run
 RESULTS = Path(__file__).parent / "results"
 
 
+def run_unless_complete(scene, out: Path) -> None:
+    """Run the scene into `out` unless a completed run is already there (then it is re-used)."""
+    h5 = out / "run.h5"
+    if not (h5.exists() and read_probes(h5)["attrs"].get("status") == "completed"):
+        run(scene, out, progress=False, overwrite=True)
+
+
 def headline(name: str, metrics: dict) -> dict:
     """The few numbers per scene that the issues judge by."""
     if name == "dambreak":
@@ -75,9 +82,7 @@ def main(argv=None):
             sets = [f"numerics.resolution={res}", *args.sets] + ([f"run.t_end={args.t_end}"] if args.t_end else [])
             scene = load_scene_file(scene_path(name), sets)
             out = args.work / f"{name}{args.tag}_r{res:g}"
-            h5 = out / "run.h5"
-            if not (h5.exists() and read_probes(h5)["attrs"].get("status") == "completed"):
-                run(scene, out, progress=False, overwrite=True)
+            run_unless_complete(scene, out)
             metrics, _rows = validate_run(name, out, plots=True)
             r = metrics["run"]
             row = {"scene": name, "resolution": res, "smoothing": scene.numerics.smoothing,

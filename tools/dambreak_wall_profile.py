@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from convergence import run_unless_complete
 from tables import write_table
 from warpsph.config import read_scene_data, scene_from_dict
 from warpsph.io.hdf5 import read_probes
-from warpsph.runner import run
 from warpsph.scenes import scene_path
 from warpsph.validation.dambreak import (BUCHNER_P1, PLATEAU, reference_curve, marrone_curves, time_average)
 
@@ -108,8 +108,7 @@ def main(argv=None):
                 *VARIANTS[name]]
         scene = scene_with_wall_probes(sets)
         out = args.work / f"dambreak_wall_profile_{name}_r{args.resolution:g}"
-        if not (out / "run.h5").exists() or read_probes(out / "run.h5")["attrs"].get("status") != "completed":
-            run(scene, out, progress=False, overwrite=True)
+        run_unless_complete(scene, out)
         H = scene.fluid.depth
         row = {"variant": name, "resolution_per_H": args.resolution,
                **summarise(out, H, scene.numerics.gravity, scene.fluid.density)}
