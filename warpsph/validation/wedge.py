@@ -11,6 +11,7 @@ Sign conventions: ``force`` is the upward (slamming) vertical force per unit spa
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -201,6 +202,9 @@ def fitted_peak_time(tau, decel, t_end: float, level: float = PEAK_FIT_LEVEL) ->
     return float(np.clip(vertex, t_w[top].min(), t_w[top].max()))
 
 
+# Cached: the metrics and the plot of one validation (and every run of one scene in the tools) ask
+# for the same curve; it is integrated once. Callers must not modify the returned arrays.
+@functools.lru_cache(maxsize=16)
 def free_drop_theory(beta_deg: float, mass_per_length: float, V0: float, beam: float, rho: float, g: float,
                      include_gravity: bool = True, dt: float | None = None):
     """Momentum theory of the free drop (:func:`warpsph.theory.wedge.free_drop_momentum_theory`)
