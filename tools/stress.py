@@ -1,10 +1,11 @@
 """Stability stress tests: long still tank, perturbed lattice, coarse and fine dt, an impact three
-times faster than the wedge scenes' design speed, and the last two again with particle shifting.
+times faster than the wedge scenes' design speed, and the last two again with particle shifting,
+under the predictor-corrector and under Verlet.
 For each: non-finite values, particles outside the tank, wall reflections (impermeability
 safeguard), the density range, the drift of the total energy (kinetic + potential + the Tait
 compression energy) and the tank's pressure error.
 
-    python tools/stress.py            # the whole set (about 6 minutes on 2 cores)
+    python tools/stress.py            # the whole set (about 3 minutes on 2 cores)
 Writes tools/results/stress.csv and .md.
 """
 from __future__ import annotations
@@ -85,6 +86,12 @@ def main():
          ["numerics.resolution=20", "fluid.jitter=0.2", "numerics.shifting=6"], 6 * T),
         ("wedge15 at 4.5 m/s, particle shifting A = 6", "wedge15",
          ["numerics.resolution=50", "parameters.V=4.5", "parameters.after_impact=0.05", "numerics.shifting=6"], None),
+        # Verlet's v^(n-1) is not carried along by the shift (only its periodic Euler step realigns it).
+        ("perturbed lattice (0.2 dx), Verlet, particle shifting A = 6", "tank",
+         ["numerics.resolution=20", "fluid.jitter=0.2", "numerics.integrator=verlet", "numerics.shifting=6"], 6 * T),
+        ("wedge15 at 4.5 m/s, Verlet, particle shifting A = 6", "wedge15",
+         ["numerics.resolution=50", "parameters.V=4.5", "parameters.after_impact=0.05", "numerics.integrator=verlet",
+          "numerics.shifting=6"], None),
     ]
     rows = []
     for label, name, sets, t_end in cases:
