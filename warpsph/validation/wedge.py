@@ -202,8 +202,8 @@ def fitted_peak_time(tau, decel, t_end: float, level: float = PEAK_FIT_LEVEL) ->
     return float(np.clip(vertex, t_w[top].min(), t_w[top].max()))
 
 
-# Cached: the metrics and the plot of one validation (and every run of one scene in the tools) ask
-# for the same curve; it is integrated once. Callers must not modify the returned arrays.
+# Cached: the metrics and the plot of one validation ask for the same curve (same measured impact
+# speed), so it is integrated once. Callers must not modify the returned arrays.
 @functools.lru_cache(maxsize=16)
 def free_drop_theory(beta_deg: float, mass_per_length: float, V0: float, beam: float, rho: float, g: float,
                      include_gravity: bool = True, dt: float | None = None):
