@@ -202,19 +202,29 @@ def fitted_peak_time(tau, decel, t_end: float, level: float = PEAK_FIT_LEVEL) ->
     return float(np.clip(vertex, t_w[top].min(), t_w[top].max()))
 
 
-# Cached: the metrics and the plot of one validation ask for the same curve (same measured impact
-# speed), so it is integrated once. Callers must not modify the returned arrays.
-@functools.lru_cache(maxsize=16)
 def free_drop_theory(beta_deg: float, mass_per_length: float, V0: float, beam: float, rho: float, g: float,
                      include_gravity: bool = True, dt: float | None = None):
     """Momentum theory of the free drop (:func:`warpsph.theory.wedge.free_drop_momentum_theory`)
     with the step the validation uses: by default ~20k RK4 steps up to chine wetting, accurate to
-    << 1e-3 and cheap in pure Python."""
+    << 1e-3 and cheap in pure Python. The result is shared between callers (its arrays are
+    read-only)."""
     if dt is None:
         zeta_chine = 0.5 * float(beam) / wagner_wetting_factor(beta_deg)
         dt = zeta_chine / (float(V0) * 20_000)
-    return free_drop_momentum_theory(beta_deg, mass_per_length, V0, beam, rho=rho, g=g,
-                                     include_gravity=include_gravity, dt=dt)
+    # plain positional floats, so that a call by keyword and one by position hit the same entry
+    return _shared_free_drop_theory(float(beta_deg), float(mass_per_length), float(V0), float(beam), float(rho),
+                                    float(g), bool(include_gravity), float(dt))
+
+
+# The metrics and the plot of one validation ask for the same curve (same measured impact speed),
+# so it is integrated once.
+@functools.lru_cache(maxsize=16)
+def _shared_free_drop_theory(beta_deg, mass_per_length, V0, beam, rho, g, include_gravity, dt):
+    theory = free_drop_momentum_theory(beta_deg, mass_per_length, V0, beam, rho=rho, g=g,
+                                       include_gravity=include_gravity, dt=dt)
+    for series in (theory.t, theory.zeta, theory.V, theory.acceleration, theory.c, theory.added_mass):
+        series.flags.writeable = False
+    return theory
 
 
 def free_drop_metrics(
