@@ -56,7 +56,9 @@ def headline(name: str, metrics: dict) -> dict:
         fd = metrics["free_drop"]
         out = {"peak_decel_sim": fd["peak_deceleration_sim"], "peak_decel_theory": fd["peak_deceleration_theory"],
                "peak_decel_rel_err": fd["peak_deceleration_rel_error"], "t_peak_rel_err": fd["t_peak_rel_error"],
-               "t_argmax_rel_err": fd["t_peak_argmax_rel_error"]}
+               "t_argmax_rel_err": fd["t_peak_argmax_rel_error"],
+               "mlm_peak_decel_rel_err": fd["mlm"]["peak_deceleration_rel_error"],
+               "mlm_t_peak_rel_err": fd["mlm"]["t_peak_rel_error"]}
         out.update({f"{k}_peak_kPa": v["peak_kPa"] for k, v in metrics["sensors"].items()})
         out["force_pressure_over_momentum"] = metrics["force_pressure_over_momentum"]
         return out
@@ -64,6 +66,7 @@ def headline(name: str, metrics: dict) -> dict:
     return {"Cp_peak_median": cs["Cp_peak_median"], "Cp_ratio_to_Wagner": cs["Cp_peak_median_ratio_to_Wagner"],
             "peak_s_over_Wagner": cs["peak_position_over_Wagner_median"], "Cp_max_any": cs["Cp_max_observed"],
             "F_coefficient": cs["force_coefficient_measured"], "between_vK_and_Wagner": cs["between_von_karman_and_Wagner"],
+            "F_ratio_to_MLM": cs["force_ratio_to_MLM"], "Cp_ratio_to_MLM": cs["Cp_peak_median_ratio_to_MLM"],
             "force_pressure_over_momentum": metrics["force_pressure_over_momentum"]}
 
 

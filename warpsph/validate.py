@@ -145,6 +145,15 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
         rows.append(("time of the largest sample after impact [s]", f"{fd['t_peak_argmax_theory']:.4f}",
                      f"{fd['t_peak_argmax_sim']:.4f}", f"{fd['t_peak_argmax_rel_error']:+.3f} (rel)", "-"))
         rows.append(("peak deceleration unfiltered [m/s^2]", "-", f"{fd['peak_deceleration_sim_unfiltered']:.2f}", "-", "-"))
+        # Beside the reference: the modified Logvinovich model keeps the nonlinear terms that
+        # make Wagner's force an upper estimate at larger deadrise (Korobkin 2004)
+        mlm = fd["mlm"]
+        ok_mlm_a, ok_mlm_t = abs(mlm["peak_deceleration_rel_error"]) <= 0.2, abs(mlm["t_peak_rel_error"]) <= 0.2
+        rows.append(("peak deceleration [m/s^2] vs MLM (Korobkin 2004)", f"{mlm['peak_deceleration_theory']:.2f}",
+                     f"{mlm['peak_deceleration_sim']:.2f}", f"{mlm['peak_deceleration_rel_error']:+.3f} (rel)",
+                     "pass" if ok_mlm_a else "FAIL"))
+        rows.append(("time of peak after impact [s] vs MLM (parabola)", f"{mlm['t_peak_theory']:.4f}",
+                     f"{mlm['t_peak_sim']:.4f}", f"{mlm['t_peak_rel_error']:+.3f} (rel)", "pass" if ok_mlm_t else "FAIL"))
         sensors = {}
         t_probe = probes["time"]
         for s in spec["sensors"]:
@@ -159,6 +168,7 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
                          "-" if ref == "-" else f"{peak / PAPER_P2_PEAK_KPA - 1:+.2f} (rel)", "-"))
         metrics["sensors"] = sensors
         metrics["pass"] = bool(ok_a and ok_t)
+        metrics["pass_mlm"] = bool(ok_mlm_a and ok_mlm_t)
         if plots:
             plot_free_drop(run_dir / "free_drop.png", t, body["acceleration"][:, 1], beta, spec["mass"], v_imp, beam,
                            rho, g, t_imp, acceleration_positive_down=False, averaged=a,
@@ -207,6 +217,11 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
         rows.append((f"F/(rho V^3 t) (c in 0.2-0.9 of B/2): von Karman {cs['force_coefficient_von_Karman']:.1f}, "
                      f"Wagner {cs['force_coefficient_Wagner']:.1f}", "between", f"{cs['force_coefficient_measured']:.1f}",
                      "-", "pass" if cs["between_von_karman_and_Wagner"] else "FAIL"))
+        rows.append(("F/(rho V^3 t) vs MLM (Korobkin 2004)", f"{cs['force_coefficient_MLM']:.1f}",
+                     f"{cs['force_coefficient_measured']:.1f}", f"{cs['force_ratio_to_MLM'] - 1:+.3f} (rel)", "-"))
+        cs["Cp_peak_median_ratio_to_MLM"] = cs["Cp_peak_median"] / cs["Cp_max_MLM"]
+        rows.append(("peak Cp (median, as above) vs MLM", f"{cs['Cp_max_MLM']:.2f}", f"{cs['Cp_peak_median']:.2f}",
+                     f"{cs['Cp_peak_median_ratio_to_MLM'] - 1:+.3f} (rel)", "-"))
         metrics["pass"] = bool(ok_cp and cs["between_von_karman_and_Wagner"])
         if plots:
             plot_constant_speed(run_dir / "constant_speed.png", t, body["force"][:, 1], series, beta, V, rho, t_imp,

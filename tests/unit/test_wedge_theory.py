@@ -154,6 +154,88 @@ def test_von_karman_wetting_reaches_chine_later():
     assert vk.peak_deceleration < wag.peak_deceleration
 
 
+# ------------------------------------------------------------------ modified Logvinovich model
+def test_mlm_pressure_is_bernoulli_on_the_body_potential():
+    """The closed-form MLM pressure against Bernoulli's equation evaluated from its definition:
+    phi_B = -V [sqrt(c^2 - x^2) + x tan(beta) - zeta] on the face, differentiated numerically; the
+    velocity from d(phi_B)/dx along the face plus no penetration; p = -rho (phi_t + |u|^2/2) with
+    phi_t = d(phi_B)/dt + V phi_y (the face moves down at V)."""
+    beta, v0, acc, t = 25.0, 3.0, -40.0, 0.02
+    slope, k = math.tan(math.radians(beta)), th.wagner_wetting_factor(beta)
+
+    def zeta(tt):
+        return v0 * tt + 0.5 * acc * tt * tt
+
+    def phi_body(x, tt):
+        c = k * zeta(tt)
+        return -(v0 + acc * tt) * (np.sqrt(c * c - x * x) + x * slope - zeta(tt))
+
+    V, z = v0 + acc * t, zeta(t)
+    x = np.linspace(0.05, 0.95, 19) * k * z * th.mlm_wedge(beta).zero_pressure_fraction
+    hx, ht = 1e-7, 1e-8
+    D = (phi_body(x + hx, t) - phi_body(x - hx, t)) / (2 * hx)
+    dphi_dt = (phi_body(x, t + ht) - phi_body(x, t - ht)) / (2 * ht)
+    u = (D + slope * V) / (1 + slope**2)  # from u + f' v = D and -f' u + v = -V
+    w = (slope * D - V) / (1 + slope**2)
+    p_bernoulli = -RHO * (dphi_dt + V * w + 0.5 * (u * u + w * w))
+    p_mlm = th.mlm_pressure_distribution(x, z, V, beta, RHO, V_dot=acc)
+    assert np.allclose(p_mlm, p_bernoulli, rtol=1e-5)
+
+
+@pytest.mark.parametrize("beta", [10.0, 25.0])
+def test_mlm_force_is_the_integral_of_its_pressure(beta):
+    zeta, speed, acc = 0.01, 2.0, -30.0
+    coeffs = th.mlm_wedge(beta)
+    c = th.wagner_wetting_factor(beta) * zeta
+    theta = np.linspace(0.0, math.asin(coeffs.zero_pressure_fraction), 200001)  # x = c sin(theta)
+    x = c * np.sin(theta)
+    p = th.mlm_pressure_distribution(x * (1 - 1e-12), zeta, speed, beta, RHO, V_dot=acc)
+    integrand = p * c * np.cos(theta)
+    force = 2.0 * np.sum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(theta))  # trapezoid rule
+    expected = coeffs.force_coefficient * RHO * speed**2 * zeta + coeffs.added_mass_coefficient * RHO * c * c * acc
+    assert force == pytest.approx(expected, rel=1e-6)
+    assert th.mlm_pressure_distribution(1.01 * coeffs.zero_pressure_fraction * c, zeta, speed, beta, RHO) == 0.0
+
+
+def test_mlm_tends_to_wagner_at_small_deadrise_and_lies_below_it():
+    ratios = []
+    for beta in (1.0, 5.0, 10.0, 15.0, 25.0, 35.0, 45.0):
+        coeffs = th.mlm_wedge(beta)
+        wag = th.wagner_constant_speed(beta, V, 0.0, RHO)
+        vk = th.von_karman_constant_speed(beta, V, 0.0, RHO)
+        assert vk.force_coefficient < coeffs.force_coefficient < wag.force_coefficient
+        assert 0.9 < coeffs.zero_pressure_fraction < 1.0
+        ratios.append(coeffs.force_coefficient / wag.force_coefficient)
+    assert ratios[0] > 0.97 and np.all(np.diff(ratios) < 0)
+    assert th.mlm_wedge(1.0).added_mass_coefficient == pytest.approx(math.pi / 2, rel=5e-3)
+    assert th.mlm_wedge(1.0).cp_max == pytest.approx(th.wagner_constant_speed(1.0, V, 0.0).cp_max, rel=5e-3)
+
+
+def test_free_drop_mlm_no_gravity_closed_form():
+    """Without gravity dV/dzeta = -C_F rho V zeta / (M + J rho k^2 zeta^2), so
+    V = V0 (1 + J rho k^2 zeta^2 / M) ** (-C_F / (2 J k^2))."""
+    res = th.free_drop_mlm(BETA, M, V0, BEAM, RHO, include_gravity=False, dt=1e-5)
+    coeffs, k = th.mlm_wedge(BETA), th.wagner_wetting_factor(BETA)
+    c_f, j_m = coeffs.force_coefficient, coeffs.added_mass_coefficient
+    v_exact = V0 * (1 + j_m * RHO * k * k * res.zeta**2 / M) ** (-c_f / (2 * j_m * k * k))
+    assert np.allclose(res.V, v_exact, rtol=1e-8)
+    assert res.c[-1] == pytest.approx(BEAM / 2, rel=1e-12)
+    wagner = th.free_drop_momentum_theory(BETA, M, V0, BEAM, RHO, include_gravity=False, dt=1e-5)
+    assert res.peak_deceleration < wagner.peak_deceleration and res.t_peak > wagner.t_peak
+
+
+def test_free_drop_metrics_against_mlm():
+    g, t0 = 9.81, 0.05
+    res = th.free_drop_mlm(BETA, M, V0, BEAM, RHO, g=g, dt=2e-6)
+    m = val.free_drop_metrics(t0 + res.t, res.acceleration, BETA, M, V0, BEAM, RHO, g, t0)
+    assert m["mlm"]["peak_deceleration_ratio"] == pytest.approx(1.0, rel=1e-3)
+    assert abs(m["mlm"]["t_peak_rel_error"]) < 1e-2
+    assert m["peak_deceleration_ratio"] < 1.0  # below the momentum theory
+    json.dumps(m, allow_nan=False)
+    with pytest.raises(ValueError, match="model"):
+        val.free_drop_theory(BETA, M, V0, BEAM, RHO, g, model="wagner")
+
+
 # ------------------------------------------------------------------ bad input
 @pytest.mark.parametrize("beta", [0.0, -5.0, 90.0, 120.0, float("nan")])
 def test_bad_beta(beta):

@@ -19,10 +19,20 @@ References
 * [ZF93] R. Zhao, O. M. Faltinsen (1993), "Water entry of two-dimensional bodies", J. Fluid Mech.
   246:593-612. Nonlinear similarity solution; shows Wagner's Cp_max and force are upper estimates
   that become less accurate as beta grows (and that gravity is negligible in the slamming phase).
+* [K04] A. A. Korobkin (2004), "Analytical models of water impact", Eur. J. Appl. Math.
+  15(6):821-838. The modified Logvinovich model (MLM): Wagner's wetted width and flat-plate
+  potential, Taylor-expanded onto the real body surface, with the full Bernoulli equation there.
+  It keeps the body shape and the nonlinear velocity terms that Wagner's linear pressure drops, so
+  its force falls below Wagner's as beta grows, as the similarity solution's does [ZF93].
+* [H22] F. Hulin, A. Del Buono, A. Tassin, G. Bernardini, A. Iafrati (2022), "Gravity effects in
+  two-dimensional and axisymmetric water impact models", J. Fluid Mech.: MLM pressures (with a
+  gravity extension) validated against fully nonlinear potential-flow simulations of wedges and
+  cones entering at constant speed.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from dataclasses import asdict, dataclass, field
@@ -392,6 +402,16 @@ def _step_to_depth(zeta: float, V: float, target: float, accel) -> tuple[float, 
     return h, z_new, v_new
 
 
+def _free_drop_inputs(beta_deg, mass_per_length, V0, beam, rho, dt, g, include_gravity):
+    """Checked arguments of the free-drop theories: (beta, M, V0, beam, rho, dt, g_eff), where g_eff
+    is 0 without gravity."""
+    if include_gravity and (not math.isfinite(float(g)) or float(g) < 0.0):
+        raise ValueError(f"g must be finite and >= 0, got {g!r}")
+    return (_check_beta(beta_deg), _check_positive("mass_per_length", mass_per_length), _check_positive("V0", V0),
+            _check_positive("beam", beam), _check_positive("rho", rho), _check_positive("dt", dt),
+            float(g) if include_gravity else 0.0)
+
+
 def free_drop_momentum_theory(
     beta_deg: float,
     mass_per_length: float,
@@ -435,14 +455,8 @@ def free_drop_momentum_theory(
     Returns:
         :class:`FreeDropResult`.
     """
-    beta = _check_beta(beta_deg)
-    M = _check_positive("mass_per_length", mass_per_length)
-    V0 = _check_positive("V0", V0)
-    beam = _check_positive("beam", beam)
-    rho = _check_positive("rho", rho)
-    dt = _check_positive("dt", dt)
-    if include_gravity and (not math.isfinite(float(g)) or float(g) < 0.0):
-        raise ValueError(f"g must be finite and >= 0, got {g!r}")
+    beta, M, V0, beam, rho, dt, g_eff = _free_drop_inputs(beta_deg, mass_per_length, V0, beam, rho, dt, g,
+                                                          include_gravity)
     if wetting == "wagner":
         k = wagner_wetting_factor(beta)
     elif wetting == "von_karman":
@@ -450,39 +464,45 @@ def free_drop_momentum_theory(
     else:
         raise ValueError(f"wetting must be 'wagner' or 'von_karman', got {wetting!r}")
 
-    g_eff = float(g) if include_gravity else 0.0
-    zeta_chine = 0.5 * beam / k
 
     def accel(z: float, v: float) -> float:
         return _free_drop_acceleration(z, v, M, rho, k, g_eff)
 
+    t_arr, z_arr, v_arr = _integrate_to_chine(accel, V0, 0.5 * beam / k, dt, max_steps)
+    c_arr = k * z_arr
+    m_a = 0.5 * rho * math.pi * c_arr**2
+    a_arr = (M * g_eff - rho * math.pi * c_arr * k * v_arr**2) / (M + m_a)
+    params = {"beta_deg": beta, "mass_per_length": M, "V0": V0, "beam": beam, "rho": rho, "g": g_eff,
+              "wetting": wetting}
+    return _free_drop_result(t_arr, z_arr, v_arr, a_arr, c_arr, m_a, params)
+
+
+def _integrate_to_chine(accel, V0: float, zeta_chine: float, dt: float, max_steps: int):
+    """RK4 of d(zeta)/dt = V, dV/dt = accel(zeta, V) from zeta = 0, V = V0 until zeta = zeta_chine
+    (the last step shortened to land on it). Returns the arrays t, zeta, V."""
     ts, zs, vs = [0.0], [0.0], [V0]
     t, z, v = 0.0, 0.0, V0
     for _ in range(max_steps):
         z_new, v_new = _rk4_step(z, v, dt, accel)
         if v_new <= 0.0:
             raise ValueError(
-                "the wedge stops before the chine wets; momentum theory up to chine wetting "
+                "the wedge stops before the chine wets; the theory up to chine wetting "
                 "does not apply (increase mass_per_length or V0)"
             )
         if z_new >= zeta_chine:
             h, z_new, v_new = _step_to_depth(z, v, zeta_chine, accel)
-            t += h
-            ts.append(t)
+            ts.append(t + h)
             zs.append(zeta_chine)
             vs.append(v_new)
-            break
+            return np.array(ts), np.array(zs), np.array(vs)
         t, z, v = t + dt, z_new, v_new
         ts.append(t)
         zs.append(z)
         vs.append(v)
-    else:
-        raise ValueError(f"chine not reached within max_steps={max_steps}; increase dt or max_steps")
+    raise ValueError(f"chine not reached within max_steps={max_steps}; increase dt or max_steps")
 
-    t_arr, z_arr, v_arr = np.array(ts), np.array(zs), np.array(vs)
-    c_arr = k * z_arr
-    m_a = 0.5 * rho * math.pi * c_arr**2
-    a_arr = (M * g_eff - rho * math.pi * c_arr * k * v_arr**2) / (M + m_a)
+
+def _free_drop_result(t_arr, z_arr, v_arr, a_arr, c_arr, m_a, params: dict) -> "FreeDropResult":
     i_peak = int(np.argmin(a_arr))
     return FreeDropResult(
         t=t_arr,
@@ -495,17 +515,9 @@ def free_drop_momentum_theory(
         acceleration_at_peak=float(a_arr[i_peak]),
         t_peak=float(t_arr[i_peak]),
         t_chine=float(t_arr[-1]),
-        zeta_chine=float(zeta_chine),
+        zeta_chine=float(z_arr[-1]),
         V_chine=float(v_arr[-1]),
-        params={
-            "beta_deg": beta,
-            "mass_per_length": M,
-            "V0": V0,
-            "beam": beam,
-            "rho": rho,
-            "g": g_eff,
-            "wetting": wetting,
-        },
+        params=params,
     )
 
 
@@ -519,6 +531,170 @@ def free_drop_velocity_no_gravity(beta_deg: float, mass_per_length: float, V0: f
     V0 = _check_positive("V0", V0)
     c = k * np.asarray(zeta, dtype=float)
     return _maybe_scalar(M * V0 / (M + 0.5 * _check_positive("rho", rho) * math.pi * c**2))
+
+
+# --------------------------------------------------------------------------------------------
+# Modified Logvinovich model (MLM) [K04]
+# --------------------------------------------------------------------------------------------
+# Gauss-Legendre nodes for the MLM integrals. After x = c sin(theta) the integrands are smooth
+# on [0, theta*] (theta* < pi/2), so 64 nodes give the coefficients to round-off.
+_MLM_QUADRATURE_NODES = 64
+
+
+def mlm_velocity_pressure(xi, beta_deg: float):
+    """Velocity part of the MLM face pressure of a wedge, p_v / (rho V^2), at xi = x / c [K04].
+
+    Wagner's flat-plate potential, carried onto the face y = |x| tan(beta) - zeta by a Taylor
+    expansion about y = 0, gives the body potential phi_B = -V [sqrt(c^2 - x^2) + |x| tan(beta) - zeta],
+    with c = pi zeta / (2 tan beta) as in Wagner. The fluid velocity on the face follows from the
+    derivative of phi_B along it and the no-penetration condition, and Bernoulli's equation
+    p = -rho (phi_t + |grad phi|^2 / 2) on the moving face then gives, with D = d(phi_B)/dx and
+    f' = tan(beta),
+
+        p / rho = V c c_dot / sqrt(c^2 - x^2) - V^2 - (V f' D + D^2 / 2 - V^2 / 2) / (1 + f'^2)
+                  + V_dot [sqrt(c^2 - x^2) + |x| tan(beta) - zeta],
+
+    D = V x / sqrt(c^2 - x^2) - V f'. The first line is the velocity part: with c_dot = k V,
+    k = pi / (2 tan beta), it is rho V^2 times a function of xi alone, returned here. It is
+    positive at the apex and falls to -infinity at xi = 1 (the quadratic velocity term is more
+    singular than Wagner's), so the model's wetted face ends at its zero, xi* < 1.
+    """
+    beta = _check_beta(beta_deg)
+    slope = math.tan(math.radians(beta))
+    k = wagner_wetting_factor(beta)
+    xi = np.asarray(xi, dtype=float)
+    root = np.sqrt(1.0 - xi * xi)
+    d = xi / root - slope  # D / V
+    return _maybe_scalar(k / root - 1.0 - (slope * d + 0.5 * d * d - 0.5) / (1.0 + slope * slope))
+
+
+@dataclass(frozen=True)
+class MLMWedge:
+    """Dimensionless MLM coefficients of a wedge [K04] (see :func:`mlm_wedge`).
+
+    Attributes:
+        force_coefficient: C_F of the velocity force F_v = C_F rho V^2 zeta; at constant speed
+            (zeta = V t) it is F / (rho V^3 t), to compare with Wagner's pi^3/(4 tan^2 beta).
+        added_mass_coefficient: J of the added mass m = J rho c^2 (Wagner's flat plate: pi/2).
+        zero_pressure_fraction: xi* = x*/c where the velocity pressure vanishes (the wetted face).
+        cp_max: largest p_v / (rho V^2 / 2) on the face, at constant speed.
+        peak_fraction: x/c of that peak.
+    """
+
+    beta_deg: float
+    force_coefficient: float
+    added_mass_coefficient: float
+    zero_pressure_fraction: float
+    cp_max: float
+    peak_fraction: float
+
+
+@functools.lru_cache(maxsize=32)
+def mlm_wedge(beta_deg: float) -> MLMWedge:
+    """MLM force and added-mass coefficients of a wedge [K04], by quadrature over x = c sin(theta).
+
+    With xi* the zero of :func:`mlm_velocity_pressure` (bisection), the vertical force per unit
+    span on both faces, integrated over |x| < x* = xi* c, is
+
+        F = C_F rho V^2 zeta + J rho c^2 V_dot,
+        C_F = 2 k int_0^xi* p_v/(rho V^2) dxi,   J = 2 int_0^xi* [sqrt(1 - xi^2) + xi tan(beta) - 1/k] dxi,
+
+    so at constant speed F / (rho V^3 t) = C_F. As beta -> 0, C_F -> pi k^2 (Wagner) and J -> pi/2.
+    """
+    beta = _check_beta(beta_deg)
+    slope = math.tan(math.radians(beta))
+    k = wagner_wetting_factor(beta)
+
+    def q(theta):
+        return mlm_velocity_pressure(np.sin(theta), beta)
+
+    lo, hi = 0.0, 0.5 * math.pi * (1.0 - 1e-12)  # q(lo) = k - 1/2 > 0, q -> -inf at pi/2
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if q(mid) > 0.0 else (lo, mid)
+        if hi - lo < 1e-15:
+            break
+    theta_star = 0.5 * (lo + hi)
+    nodes, weights = np.polynomial.legendre.leggauss(_MLM_QUADRATURE_NODES)
+    theta = 0.5 * theta_star * (nodes + 1.0)
+    w = 0.5 * theta_star * weights * np.cos(theta)  # dxi = cos(theta) dtheta
+    force_coefficient = 2.0 * k * float(np.sum(w * q(theta)))
+    added_mass_coefficient = 2.0 * float(np.sum(w * (np.cos(theta) + np.sin(theta) * slope - 1.0 / k)))
+    xi_dense = np.sin(np.linspace(0.0, theta_star, 20001))
+    p_dense = np.asarray(mlm_velocity_pressure(xi_dense, beta))
+    i_max = int(np.argmax(p_dense))
+    return MLMWedge(
+        beta_deg=beta,
+        force_coefficient=force_coefficient,
+        added_mass_coefficient=added_mass_coefficient,
+        zero_pressure_fraction=float(math.sin(theta_star)),
+        cp_max=2.0 * float(p_dense[i_max]),
+        peak_fraction=float(xi_dense[i_max]),
+    )
+
+
+def mlm_pressure_distribution(x, zeta: float, V: float, beta_deg: float, rho: float = 1000.0, V_dot: float = 0.0):
+    """MLM face pressure of a wedge [K04] (formula in :func:`mlm_velocity_pressure`).
+
+    Args:
+        x: horizontal coordinate(s) from the wedge centreline [m].
+        zeta: apex depth below the undisturbed surface [m] (> 0); c = pi zeta / (2 tan beta).
+        V: downward body speed [m/s]; V_dot: dV/dt, positive when speeding up downwards [m/s^2].
+
+    Returns:
+        Gauge pressure [Pa]; 0 beyond the model's wetted face |x| >= x* (see :func:`mlm_wedge`).
+        Its integral over x is the force of :func:`mlm_wedge`.
+    """
+    zeta = _check_positive("zeta", zeta)
+    rho = _check_positive("rho", rho)
+    coeffs = mlm_wedge(beta_deg)
+    slope = math.tan(math.radians(coeffs.beta_deg))
+    c = wagner_wetting_factor(beta_deg) * zeta
+    x_arr = np.abs(np.asarray(x, dtype=float))
+    wet = x_arr < coeffs.zero_pressure_fraction * c
+    xi = np.where(wet, x_arr / c, 0.0)
+    p = rho * V * V * np.asarray(mlm_velocity_pressure(xi, beta_deg))
+    p = p + rho * V_dot * (c * np.sqrt(1.0 - xi * xi) + x_arr * slope - zeta)
+    return _maybe_scalar(np.where(wet, p, 0.0))
+
+
+def free_drop_mlm(
+    beta_deg: float,
+    mass_per_length: float,
+    V0: float,
+    beam: float,
+    rho: float = 1000.0,
+    g: float = 9.81,
+    include_gravity: bool = True,
+    dt: float = 1e-6,
+    max_steps: int = 20_000_000,
+) -> FreeDropResult:
+    """Free-falling wedge with the MLM force [K04], up to chine wetting (Wagner's c = B/2).
+
+    M dV/dt = M g - F with F = C_F rho V^2 zeta + J rho c^2 dV/dt (:func:`mlm_wedge`), so
+
+        dV/dt = (M g - C_F rho V^2 zeta) / (M + J rho c^2).
+
+    With Wagner's C_F = pi k^2 and J = pi/2 this is exactly :func:`free_drop_momentum_theory`; the
+    MLM's smaller C_F (0.78 of Wagner's at 15 deg, 0.69 at 25 deg) gives a lower, later peak.
+    Arguments and result as for :func:`free_drop_momentum_theory` (``added_mass`` is J rho c^2).
+    """
+    beta, M, V0, beam, rho, dt, g_eff = _free_drop_inputs(beta_deg, mass_per_length, V0, beam, rho, dt, g,
+                                                          include_gravity)
+    k = wagner_wetting_factor(beta)
+    coeffs = mlm_wedge(beta)
+    c_f, j_m = coeffs.force_coefficient, coeffs.added_mass_coefficient
+
+    def accel(z: float, v: float) -> float:
+        return (M * g_eff - c_f * rho * v * v * z) / (M + j_m * rho * (k * z) ** 2)
+
+    t_arr, z_arr, v_arr = _integrate_to_chine(accel, V0, 0.5 * beam / k, dt, max_steps)
+    c_arr = k * z_arr
+    m_a = j_m * rho * c_arr**2
+    a_arr = (M * g_eff - c_f * rho * v_arr**2 * z_arr) / (M + m_a)
+    params = {"beta_deg": beta, "mass_per_length": M, "V0": V0, "beam": beam, "rho": rho, "g": g_eff,
+              "model": "mlm"}
+    return _free_drop_result(t_arr, z_arr, v_arr, a_arr, c_arr, m_a, params)
 
 
 # --------------------------------------------------------------------------------------------

@@ -2,8 +2,10 @@
 
 Compares simulated force / pressure / acceleration time series with the closed forms of
 :mod:`warpsph.theory.wedge` (Wagner 1932; von Kármán 1929; Faltinsen 2005 ch. 8; Zhao & Faltinsen
-1993). All metric dicts contain only plain ``float`` / ``bool`` / ``str`` / nested dicts, so they
-can be written with :func:`json.dumps` directly.
+1993), and with the modified Logvinovich model (Korobkin 2004), which keeps the nonlinear terms
+whose neglect makes Wagner's force an upper estimate at larger deadrise. All metric dicts contain
+only plain ``float`` / ``bool`` / ``str`` / nested dicts, so they can be written with
+:func:`json.dumps` directly.
 
 Sign conventions: ``force`` is the upward (slamming) vertical force per unit span on the wedge
 [N/m]; ``acceleration`` is positive downward unless ``acceleration_positive_down=False``.
@@ -20,7 +22,9 @@ import numpy as np
 
 from warpsph.plotting import new_figure
 from warpsph.theory.wedge import (
+    free_drop_mlm,
     free_drop_momentum_theory,
+    mlm_wedge,
     von_karman_constant_speed,
     wagner_constant_speed,
     wagner_sensor_pressure,
@@ -92,7 +96,8 @@ def constant_speed_metrics(
           arrival time 2 tan(beta) s cos(beta) / (pi V) [Wagner 1932; Faltinsen 2005 ch. 8];
         * ``force_coefficient_measured``: mean of F / (rho V^3 (t - t_impact)) in the window,
           with its std and the number of samples; Wagner pi^3/(4 tan^2 beta) and von Kármán
-          pi/tan^2 beta values and ratios; ``between_von_karman_and_Wagner``.
+          pi/tan^2 beta values and ratios; ``between_von_karman_and_Wagner``;
+        * ``force_coefficient_MLM``, ``Cp_max_MLM`` and the ratios to them (Korobkin 2004).
     """
     t, f = _as_series(time, force, "force")
     V = float(V)
@@ -100,6 +105,7 @@ def constant_speed_metrics(
     half_beam = 0.5 * float(beam)
     wag = wagner_constant_speed(beta_deg, V, 0.0, rho)
     vk = von_karman_constant_speed(beta_deg, V, 0.0, rho)
+    mlm = mlm_wedge(beta_deg)
     tau = t - float(t_impact)
     t_chine = wagner_time_to_wet(beta_deg, V, half_beam)
     q = 0.5 * rho * V * V  # dynamic pressure used in Cp
@@ -150,6 +156,9 @@ def constant_speed_metrics(
         "force_ratio_to_Wagner": measured / upper,
         "force_ratio_to_von_Karman": measured / lower,
         "between_von_karman_and_Wagner": between,
+        "force_coefficient_MLM": mlm.force_coefficient,
+        "force_ratio_to_MLM": measured / mlm.force_coefficient,
+        "Cp_max_MLM": mlm.cp_max,
     }
     if best_name is not None:
         result.update(
@@ -202,29 +211,64 @@ def fitted_peak_time(tau, decel, t_end: float, level: float = PEAK_FIT_LEVEL) ->
     return float(np.clip(vertex, t_w[top].min(), t_w[top].max()))
 
 
+FREE_DROP_MODELS = {"momentum": free_drop_momentum_theory, "mlm": free_drop_mlm}
+
+
 def free_drop_theory(beta_deg: float, mass_per_length: float, V0: float, beam: float, rho: float, g: float,
-                     include_gravity: bool = True, dt: float | None = None):
-    """Momentum theory of the free drop (:func:`warpsph.theory.wedge.free_drop_momentum_theory`)
-    with the step the validation uses: by default ~20k RK4 steps up to chine wetting, accurate to
-    << 1e-3 and cheap in pure Python. The result is shared between callers (its arrays are
-    read-only)."""
+                     include_gravity: bool = True, dt: float | None = None, model: str = "momentum"):
+    """Theory of the free drop with the step the validation uses: by default ~20k RK4 steps up to
+    chine wetting, accurate to << 1e-3 and cheap in pure Python. ``model``: "momentum"
+    (:func:`warpsph.theory.wedge.free_drop_momentum_theory`, the issue's reference) or "mlm"
+    (:func:`warpsph.theory.wedge.free_drop_mlm`). The result is shared between callers (its arrays
+    are read-only)."""
+    if model not in FREE_DROP_MODELS:
+        raise ValueError(f"model must be one of {sorted(FREE_DROP_MODELS)}, got {model!r}")
     if dt is None:
         zeta_chine = 0.5 * float(beam) / wagner_wetting_factor(beta_deg)
         dt = zeta_chine / (float(V0) * 20_000)
     # plain positional floats, so that a call by keyword and one by position hit the same entry
-    return _shared_free_drop_theory(float(beta_deg), float(mass_per_length), float(V0), float(beam), float(rho),
-                                    float(g), bool(include_gravity), float(dt))
+    return _shared_free_drop_theory(model, float(beta_deg), float(mass_per_length), float(V0), float(beam),
+                                    float(rho), float(g), bool(include_gravity), float(dt))
 
 
-# The metrics and the plot of one validation ask for the same curve (same measured impact speed),
-# so it is integrated once.
+# The metrics and the plot of one validation ask for the same curves (same measured impact speed),
+# so each is integrated once.
 @functools.lru_cache(maxsize=16)
-def _shared_free_drop_theory(beta_deg, mass_per_length, V0, beam, rho, g, include_gravity, dt):
-    theory = free_drop_momentum_theory(beta_deg, mass_per_length, V0, beam, rho=rho, g=g,
-                                       include_gravity=include_gravity, dt=dt)
+def _shared_free_drop_theory(model, beta_deg, mass_per_length, V0, beam, rho, g, include_gravity, dt):
+    theory = FREE_DROP_MODELS[model](beta_deg, mass_per_length, V0, beam, rho=rho, g=g,
+                                     include_gravity=include_gravity, dt=dt)
     for series in (theory.t, theory.zeta, theory.V, theory.acceleration, theory.c, theory.added_mass):
         series.flags.writeable = False
     return theory
+
+
+def _rel(sim: float, ref: float) -> float:
+    return (sim - ref) / ref if ref != 0.0 else math.inf
+
+
+def _peak_against(theory, tau, a_down, window_end_factor: float) -> dict:
+    """Peak deceleration and its time (parabola vertex and arg-max) of the simulated series
+    against one theory curve, searched up to that theory's chine wetting."""
+    t_end = theory.t_chine * float(window_end_factor)
+    sim_peak, sim_t_argmax = _peak_deceleration(tau, a_down, t_end)
+    th_peak, th_t_argmax = theory.peak_deceleration, theory.t_peak
+    sim_t = fitted_peak_time(tau, -a_down, t_end)
+    th_t = fitted_peak_time(theory.t, -np.asarray(theory.acceleration), theory.t_chine)
+    return {
+        "t_chine_theory": theory.t_chine,
+        "peak_deceleration_sim": sim_peak,
+        "peak_deceleration_theory": th_peak,
+        "peak_deceleration_ratio": sim_peak / th_peak if th_peak > 0 else math.inf,
+        "peak_deceleration_rel_error": _rel(sim_peak, th_peak),
+        "t_peak_sim": sim_t,
+        "t_peak_theory": th_t,
+        "t_peak_ratio": sim_t / th_t if th_t > 0 else math.inf,
+        "t_peak_rel_error": _rel(sim_t, th_t),
+        "t_peak_fit_level": PEAK_FIT_LEVEL,
+        "t_peak_argmax_sim": sim_t_argmax,
+        "t_peak_argmax_theory": th_t_argmax,
+        "t_peak_argmax_rel_error": _rel(sim_t_argmax, th_t_argmax),
+    }
 
 
 def free_drop_metrics(
@@ -261,27 +305,25 @@ def free_drop_metrics(
     Returns (JSON-serialisable): simulated and theoretical peak deceleration [m/s^2] and its time
     after impact [s] (``t_peak_*``: the vertex of :func:`fitted_peak_time`, on both curves;
     ``t_peak_argmax_*``: the sample of largest deceleration), their ratios and relative errors,
-    and the theoretical chine time.
+    and the theoretical chine time; the same keys under ``mlm`` against
+    :func:`warpsph.theory.wedge.free_drop_mlm` (Korobkin 2004).
     """
     t, a = _as_series(time, acceleration, "acceleration")
     a_down = a if acceleration_positive_down else -a
     M = float(mass_per_length)
-    theory = free_drop_theory(beta_deg, M, V0, beam, rho, g, include_gravity=include_gravity, dt=theory_dt)
     tau = t - float(t_impact)
-    t_end = theory.t_chine * float(window_end_factor)
-    sim_peak, sim_t_argmax = _peak_deceleration(tau, a_down, t_end)
-    th_peak, th_t_argmax = theory.peak_deceleration, theory.t_peak
-    sim_t = fitted_peak_time(tau, -a_down, t_end)
-    th_t = fitted_peak_time(theory.t, -np.asarray(theory.acceleration), theory.t_chine)
+
+    def against(model: str) -> dict:
+        theory = free_drop_theory(beta_deg, M, V0, beam, rho, g, include_gravity=include_gravity, dt=theory_dt,
+                                  model=model)
+        return _peak_against(theory, tau, a_down, window_end_factor)
+
+    momentum = against("momentum")
     extra = {}
     if unfiltered is not None:
         _, raw = _as_series(time, unfiltered, "unfiltered")
         extra["peak_deceleration_sim_unfiltered"] = _peak_deceleration(
-            tau, raw if acceleration_positive_down else -raw, t_end)[0]
-
-    def rel(sim: float, ref: float) -> float:
-        return (sim - ref) / ref if ref != 0.0 else math.inf
-
+            tau, raw if acceleration_positive_down else -raw, momentum["t_chine_theory"])[0]
     return {
         "beta_deg": float(beta_deg),
         "mass_per_length": M,
@@ -291,20 +333,9 @@ def free_drop_metrics(
         "g": float(g),
         "include_gravity": bool(include_gravity),
         "t_impact": float(t_impact),
-        "t_chine_theory": theory.t_chine,
-        "peak_deceleration_sim": sim_peak,
-        "peak_deceleration_theory": th_peak,
-        "peak_deceleration_ratio": sim_peak / th_peak if th_peak > 0 else math.inf,
-        "peak_deceleration_rel_error": rel(sim_peak, th_peak),
-        "t_peak_sim": sim_t,
-        "t_peak_theory": th_t,
-        "t_peak_ratio": sim_t / th_t if th_t > 0 else math.inf,
-        "t_peak_rel_error": rel(sim_t, th_t),
-        "t_peak_fit_level": PEAK_FIT_LEVEL,
-        "t_peak_argmax_sim": sim_t_argmax,
-        "t_peak_argmax_theory": th_t_argmax,
-        "t_peak_argmax_rel_error": rel(sim_t_argmax, th_t_argmax),
+        **momentum,
         **extra,
+        "mlm": against("mlm"),
     }
 
 
@@ -342,6 +373,7 @@ def plot_constant_speed(
     ax_f.plot(c_frac[pos], f[pos] / (rho * V**3 * tau[pos]), label="simulation")
     ax_f.axhline(wag.force_coefficient, color="k", ls="--", label="Wagner")
     ax_f.axhline(vk.force_coefficient, color="k", ls=":", label="von Kármán")
+    ax_f.axhline(mlm_wedge(beta_deg).force_coefficient, color="tab:green", ls="-.", label="MLM (Korobkin 2004)")
     ax_f.set(xlabel="Wagner c / (B/2)", ylabel=r"$F/(\rho V^3 t)$", xlim=(0, 1.2))
     ax_f.set_ylim(0, 1.5 * wag.force_coefficient)
     ax_f.legend()
@@ -395,12 +427,14 @@ def plot_free_drop(
     sign = 1.0 if acceleration_positive_down else -1.0
     a_down = sign * a
     theory = free_drop_theory(beta_deg, mass_per_length, V0, beam, rho, g)
+    mlm = free_drop_theory(beta_deg, mass_per_length, V0, beam, rho, g, model="mlm")
     fig, (ax,) = _new_figure(1)
     ax.plot((t - float(t_impact)) * 1e3, a_down, lw=0.5, label="simulation")
     if averaged is not None:
         _, a_avg = _as_series(time, averaged, "averaged")
         ax.plot((t - float(t_impact)) * 1e3, sign * a_avg, label="simulation, averaged")
     ax.plot(theory.t * 1e3, theory.acceleration, "k--", label="momentum theory (Wagner c)")
+    ax.plot(mlm.t * 1e3, mlm.acceleration, color="tab:green", ls="-.", label="MLM (Korobkin 2004)")
     if peak_times is not None:
         for t_peak, style, who in zip(peak_times, ("-", "--"), ("simulation", "theory")):
             ax.axvline(t_peak * 1e3, color="tab:red", lw=0.8, ls=style, label=f"time of peak ({who})")
