@@ -57,8 +57,9 @@ def headline(name: str, metrics: dict) -> dict:
         out = {"peak_decel_sim": fd["peak_deceleration_sim"], "peak_decel_theory": fd["peak_deceleration_theory"],
                "peak_decel_rel_err": fd["peak_deceleration_rel_error"], "t_peak_rel_err": fd["t_peak_rel_error"],
                "t_argmax_rel_err": fd["t_peak_argmax_rel_error"],
+               "curve_rms_rel": fd["curve_rms_rel"],
                "mlm_peak_decel_rel_err": fd["mlm"]["peak_deceleration_rel_error"],
-               "mlm_t_peak_rel_err": fd["mlm"]["t_peak_rel_error"]}
+               "mlm_t_peak_rel_err": fd["mlm"]["t_peak_rel_error"], "mlm_curve_rms_rel": fd["mlm"]["curve_rms_rel"]}
         out.update({f"{k}_peak_kPa": v["peak_kPa"] for k, v in metrics["sensors"].items()})
         out["force_pressure_over_momentum"] = metrics["force_pressure_over_momentum"]
         return out

@@ -230,6 +230,7 @@ def test_free_drop_metrics_against_mlm():
     m = val.free_drop_metrics(t0 + res.t, res.acceleration, BETA, M, V0, BEAM, RHO, g, t0)
     assert m["mlm"]["peak_deceleration_ratio"] == pytest.approx(1.0, rel=1e-3)
     assert abs(m["mlm"]["t_peak_rel_error"]) < 1e-2
+    assert m["mlm"]["curve_rms_rel"] < 1e-6 < m["curve_rms_rel"]
     assert m["peak_deceleration_ratio"] < 1.0  # below the momentum theory
     json.dumps(m, allow_nan=False)
     with pytest.raises(ValueError, match="model"):

@@ -248,7 +248,11 @@ def _rel(sim: float, ref: float) -> float:
 
 def _peak_against(theory, tau, a_down, window_end_factor: float) -> dict:
     """Peak deceleration and its time (parabola vertex and arg-max) of the simulated series
-    against one theory curve, searched up to that theory's chine wetting."""
+    against one theory curve, searched up to that theory's chine wetting; and the RMS difference
+    of the two curves from impact to chine wetting, relative to theory's peak (``curve_rms_rel``:
+    the whole slamming phase, which a flat-topped peak leaves ill-conditioned)."""
+    slam = _slam_window(tau, theory.t_chine)
+    difference = a_down[slam] - np.interp(tau[slam], theory.t, theory.acceleration)
     t_end = theory.t_chine * float(window_end_factor)
     sim_peak, sim_t_argmax = _peak_deceleration(tau, a_down, t_end)
     th_peak, th_t_argmax = theory.peak_deceleration, theory.t_peak
@@ -268,6 +272,7 @@ def _peak_against(theory, tau, a_down, window_end_factor: float) -> dict:
         "t_peak_argmax_sim": sim_t_argmax,
         "t_peak_argmax_theory": th_t_argmax,
         "t_peak_argmax_rel_error": _rel(sim_t_argmax, th_t_argmax),
+        "curve_rms_rel": float(np.sqrt(np.mean(difference**2))) / th_peak if th_peak > 0 else math.inf,
     }
 
 
