@@ -61,6 +61,7 @@ def headline(name: str, metrics: dict) -> dict:
                "mlm_peak_decel_rel_err": fd["mlm"]["peak_deceleration_rel_error"],
                "mlm_t_peak_rel_err": fd["mlm"]["t_peak_rel_error"], "mlm_curve_rms_rel": fd["mlm"]["curve_rms_rel"]}
         out.update({f"{k}_peak_kPa": v["peak_kPa"] for k, v in metrics["sensors"].items()})
+        out.update({f"{k}_peak_kPa_MLM": v["peak_kPa_MLM"] for k, v in metrics["sensors"].items()})
         out["force_pressure_over_momentum"] = metrics["force_pressure_over_momentum"]
         return out
     cs = metrics["constant_speed"]

@@ -110,7 +110,9 @@ def _impact(body: dict, depth: float):
 
 
 def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
-    from .validation.wedge import constant_speed_metrics, free_drop_metrics, plot_constant_speed, plot_free_drop
+    from .theory.wedge import mlm_sensor_pressure
+    from .validation.wedge import (constant_speed_metrics, free_drop_metrics, free_drop_theory, plot_constant_speed,
+                                   plot_free_drop)
 
     scene, probes = data["attrs"]["scene"], data["probes"]
     spec = scene["bodies"][0]
@@ -158,6 +160,7 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
                      "-", f"{fd['curve_rms_rel']:.3f}, {mlm['curve_rms_rel']:.3f}", "-", "-"))
         sensors = {}
         t_probe = probes["time"]
+        mlm_drop = free_drop_theory(beta, spec["mass"], v_imp, beam, rho, g, model="mlm")
         for s in spec["sensors"]:
             series = probes[s["name"]]
             peak = float(np.nanmax(moving_average(t_probe, series, PRESSURE_FILTER_S))) / 1e3
@@ -168,6 +171,11 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
             rows.append((f"sensor {s['name']} ({s['distance']} m from the apex): peak [kPa] (0.5 ms average; "
                          f"unfiltered {sensors[s['name']]['peak_kPa_unfiltered']:.1f})", ref, f"{peak:.1f}",
                          "-" if ref == "-" else f"{peak / PAPER_P2_PEAK_KPA - 1:+.2f} (rel)", "-"))
+            # until the MLM's chine wetting: the model's pressure peak passes every sensor on the face
+            mlm_peak = float(mlm_sensor_pressure(s["distance"], beta, mlm_drop, rho).max()) / 1e3
+            sensors[s["name"]]["peak_kPa_MLM"] = mlm_peak
+            rows.append((f"sensor {s['name']}: peak [kPa] vs MLM (Korobkin 2004)", f"{mlm_peak:.1f}", f"{peak:.1f}",
+                         f"{peak / mlm_peak - 1:+.2f} (rel)" if mlm_peak > 0 else "-", "-"))
         metrics["sensors"] = sensors
         metrics["pass"] = bool(ok_a and ok_t)
         metrics["pass_mlm"] = bool(ok_mlm_a and ok_mlm_t)

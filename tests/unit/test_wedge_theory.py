@@ -211,6 +211,21 @@ def test_mlm_tends_to_wagner_at_small_deadrise_and_lies_below_it():
     assert th.mlm_wedge(1.0).cp_max == pytest.approx(th.wagner_constant_speed(1.0, V, 0.0).cp_max, rel=5e-3)
 
 
+def test_mlm_sensor_peak_at_constant_speed_is_cp_max():
+    """At constant speed the MLM face pressure is self-similar, so a sensor sees the model's peak
+    Cp once the wetted width has grown past it (at x = peak_fraction c), and nothing while dry."""
+    from types import SimpleNamespace
+
+    t = np.linspace(0.0, 0.05, 200001)
+    motion = SimpleNamespace(t=t, zeta=V * t, V=np.full_like(t, V), acceleration=np.zeros_like(t))
+    s = 0.1
+    p = th.mlm_sensor_pressure(s, BETA, motion, RHO)
+    coeffs = th.mlm_wedge(BETA)
+    assert p.max() == pytest.approx(coeffs.cp_max * 0.5 * RHO * V * V, rel=1e-3)
+    t_wet = s * math.cos(math.radians(BETA)) / (coeffs.zero_pressure_fraction * th.wagner_wetting_factor(BETA) * V)
+    assert np.all(p[t < 0.999 * t_wet] == 0.0) and p[t > 1.001 * t_wet].min() > 0.0
+
+
 def test_free_drop_mlm_no_gravity_closed_form():
     """Without gravity dV/dzeta = -C_F rho V zeta / (M + J rho k^2 zeta^2), so
     V = V0 (1 + J rho k^2 zeta^2 / M) ** (-C_F / (2 J k^2))."""

@@ -658,6 +658,18 @@ def mlm_pressure_distribution(x, zeta: float, V: float, beta_deg: float, rho: fl
     return _maybe_scalar(np.where(wet, p, 0.0))
 
 
+def mlm_sensor_pressure(s_along_face: float, beta_deg: float, drop: "FreeDropResult", rho: float = 1000.0) -> np.ndarray:
+    """MLM pressure history [Pa] at a sensor ``s_along_face`` from the apex [K04], along a free
+    drop's own motion (``drop.zeta``, ``drop.V``, ``drop.acceleration``, e.g. from
+    :func:`free_drop_mlm`); one value per ``drop.t``, 0 while the sensor is dry."""
+    s = _check_positive("s_along_face", s_along_face)
+    x = s * math.cos(math.radians(_check_beta(beta_deg)))
+    p = np.zeros_like(np.asarray(drop.t, dtype=float))
+    for i in np.flatnonzero(np.asarray(drop.zeta) > 0.0):
+        p[i] = mlm_pressure_distribution(x, drop.zeta[i], drop.V[i], beta_deg, rho, V_dot=drop.acceleration[i])
+    return p
+
+
 def free_drop_mlm(
     beta_deg: float,
     mass_per_length: float,
