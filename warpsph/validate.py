@@ -155,7 +155,8 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
                      f"{mlm['peak_deceleration_sim']:.2f}", f"{mlm['peak_deceleration_rel_error']:+.3f} (rel)",
                      "pass" if ok_mlm_a else "FAIL"))
         rows.append(("time of peak after impact [s] vs MLM (parabola)", f"{mlm['t_peak_theory']:.4f}",
-                     f"{mlm['t_peak_sim']:.4f}", f"{mlm['t_peak_rel_error']:+.3f} (rel)", "pass" if ok_mlm_t else "FAIL"))
+                     f"{mlm['t_peak_sim']:.4f}", f"{mlm['t_peak_rel_error']:+.3f} (rel)",
+                     "pass" if ok_mlm_t else "FAIL"))
         rows.append(("RMS of (averaged - theory) from impact to chine wetting / theory's peak: momentum theory, MLM",
                      "-", f"{fd['curve_rms_rel']:.3f}, {mlm['curve_rms_rel']:.3f}", "-", "-"))
         sensors = {}

@@ -502,7 +502,7 @@ def _integrate_to_chine(accel, V0: float, zeta_chine: float, dt: float, max_step
     raise ValueError(f"chine not reached within max_steps={max_steps}; increase dt or max_steps")
 
 
-def _free_drop_result(t_arr, z_arr, v_arr, a_arr, c_arr, m_a, params: dict) -> "FreeDropResult":
+def _free_drop_result(t_arr, z_arr, v_arr, a_arr, c_arr, m_a, params: dict) -> FreeDropResult:
     i_peak = int(np.argmin(a_arr))
     return FreeDropResult(
         t=t_arr,
@@ -658,7 +658,7 @@ def mlm_pressure_distribution(x, zeta: float, V: float, beta_deg: float, rho: fl
     return _maybe_scalar(np.where(wet, p, 0.0))
 
 
-def mlm_sensor_pressure(s_along_face: float, beta_deg: float, drop: "FreeDropResult", rho: float = 1000.0) -> np.ndarray:
+def mlm_sensor_pressure(s_along_face: float, beta_deg: float, drop: FreeDropResult, rho: float = 1000.0) -> np.ndarray:
     """MLM pressure history [Pa] at a sensor ``s_along_face`` from the apex [K04], along a free
     drop's own motion (``drop.zeta``, ``drop.V``, ``drop.acceleration``, e.g. from
     :func:`free_drop_mlm`); one value per ``drop.t``, 0 while the sensor is dry."""
