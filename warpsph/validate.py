@@ -6,6 +6,7 @@ warpsph.validation.*, writes DIR/metrics.json and the PNGs, and returns table ro
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -110,10 +111,6 @@ def _impact(body: dict, depth: float):
 
 
 def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
-    from .theory.wedge import mlm_sensor_pressure
-    from .validation.wedge import (constant_speed_metrics, free_drop_metrics, free_drop_theory, plot_constant_speed,
-                                   plot_free_drop)
-
     scene, probes = data["attrs"]["scene"], data["probes"]
     spec = scene["bodies"][0]
     body = data["bodies"][spec["name"]]
@@ -130,114 +127,149 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
     metrics["force_pressure_over_momentum"] = float(f_p.mean() / f_mx.mean()) if f_mx.mean() else None
     rows.append(("mean force 0-30 ms after impact: momentum exchange / pressure integral [N/m]", "-",
                  f"{f_mx.mean():.0f} / {f_p.mean():.0f}", f"ratio {metrics['force_pressure_over_momentum']:.2f}", "-"))
+    run = _WedgeRun(t, body, spec, probes, beta, beam, rho, g, t_imp, v_imp)
     if spec["motion"] == "free_drop":
-        a = moving_average(t, body["acceleration"][:, 1], ACCEL_FILTER_S)
-        fd = free_drop_metrics(t, a, beta, spec["mass"], v_imp, beam, rho, g, t_imp, acceleration_positive_down=False,
-                               unfiltered=body["acceleration"][:, 1])
-        fd["acceleration_filter_s"] = ACCEL_FILTER_S
-        metrics["free_drop"] = fd
-        ok_a = abs(fd["peak_deceleration_rel_error"]) <= 0.2
-        ok_t = abs(fd["t_peak_rel_error"]) <= 0.2
-        rows.append(("peak deceleration [m/s^2] (5 ms average) vs momentum theory", f"{fd['peak_deceleration_theory']:.2f}",
-                     f"{fd['peak_deceleration_sim']:.2f}", f"{fd['peak_deceleration_rel_error']:+.3f} (rel)",
-                     "pass" if ok_a else "FAIL"))
-        rows.append((f"time of peak after impact [s] (parabola through the top {1 - fd['t_peak_fit_level']:.0%})",
-                     f"{fd['t_peak_theory']:.4f}", f"{fd['t_peak_sim']:.4f}",
-                     f"{fd['t_peak_rel_error']:+.3f} (rel)", "pass" if ok_t else "FAIL"))
-        rows.append(("time of the largest sample after impact [s]", f"{fd['t_peak_argmax_theory']:.4f}",
-                     f"{fd['t_peak_argmax_sim']:.4f}", f"{fd['t_peak_argmax_rel_error']:+.3f} (rel)", "-"))
-        rows.append(("peak deceleration unfiltered [m/s^2]", "-", f"{fd['peak_deceleration_sim_unfiltered']:.2f}", "-", "-"))
-        # Beside the issue's reference: the modified Logvinovich model keeps the nonlinear terms that
-        # make Wagner's force an upper estimate at larger deadrise (Korobkin 2004)
-        mlm = fd["mlm"]
-        ok_mlm_a, ok_mlm_t = abs(mlm["peak_deceleration_rel_error"]) <= 0.2, abs(mlm["t_peak_rel_error"]) <= 0.2
-        rows.append(("peak deceleration [m/s^2] vs MLM (Korobkin 2004)", f"{mlm['peak_deceleration_theory']:.2f}",
-                     f"{mlm['peak_deceleration_sim']:.2f}", f"{mlm['peak_deceleration_rel_error']:+.3f} (rel)",
-                     "pass" if ok_mlm_a else "FAIL"))
-        rows.append(("time of peak after impact [s] vs MLM (parabola)", f"{mlm['t_peak_theory']:.4f}",
-                     f"{mlm['t_peak_sim']:.4f}", f"{mlm['t_peak_rel_error']:+.3f} (rel)",
-                     "pass" if ok_mlm_t else "FAIL"))
-        rows.append(("RMS of (averaged - theory) from impact to chine wetting / theory's peak: momentum theory, MLM",
-                     "-", f"{fd['curve_rms_rel']:.3f}, {mlm['curve_rms_rel']:.3f}", "-", "-"))
-        sensors = {}
-        t_probe = probes["time"]
-        mlm_drop = free_drop_theory(beta, spec["mass"], v_imp, beam, rho, g, model="mlm")
-        for s in spec["sensors"]:
-            series = probes[s["name"]]
-            peak = float(np.nanmax(moving_average(t_probe, series, PRESSURE_FILTER_S))) / 1e3
-            sensors[s["name"]] = {"distance": s["distance"], "peak_kPa": peak,
-                                  "peak_kPa_unfiltered": float(np.nanmax(series)) / 1e3,
-                                  "filter_s": PRESSURE_FILTER_S}
-            ref = f"{PAPER_P2_PEAK_KPA:.0f}" if s["name"] == "P2" and abs(beta - 15) < 1e-9 else "-"
-            rows.append((f"sensor {s['name']} ({s['distance']} m from the apex): peak [kPa] (0.5 ms average; "
-                         f"unfiltered {sensors[s['name']]['peak_kPa_unfiltered']:.1f})", ref, f"{peak:.1f}",
-                         "-" if ref == "-" else f"{peak / PAPER_P2_PEAK_KPA - 1:+.2f} (rel)", "-"))
-            # until the MLM's chine wetting: the model's pressure peak passes every sensor on the face
-            mlm_peak = float(mlm_sensor_pressure(s["distance"], beta, mlm_drop, rho).max()) / 1e3
-            sensors[s["name"]]["peak_kPa_MLM"] = mlm_peak
-            rows.append((f"sensor {s['name']}: peak [kPa] vs MLM (Korobkin 2004)", f"{mlm_peak:.1f}", f"{peak:.1f}",
-                         f"{peak / mlm_peak - 1:+.2f} (rel)" if mlm_peak > 0 else "-", "-"))
-        metrics["sensors"] = sensors
-        metrics["pass"] = bool(ok_a and ok_t)
-        metrics["pass_mlm"] = bool(ok_mlm_a and ok_mlm_t)
-        if plots:
-            plot_free_drop(run_dir / "free_drop.png", t, body["acceleration"][:, 1], beta, spec["mass"], v_imp, beam,
-                           rho, g, t_imp, acceleration_positive_down=False, averaged=a,
-                           peak_times=(fd["t_peak_sim"], fd["t_peak_theory"]))
+        _score_free_drop(run, metrics, rows, run_dir / "free_drop.png" if plots else None)
     else:
-        V = -spec["velocity"][1]
-        # the wall pressure along face 0 (bins of the exchanged force), 0.5 ms averages
-        face0 = body["wall_face_index"] == 0
-        profile = np.column_stack([moving_average(t, body["wall_pressure"][:, j], PRESSURE_FILTER_S)
-                                   for j in np.flatnonzero(face0)])
-        s_bins = body["wall_s"][face0]
-        series = {f"wall_s{s:.3f}": (float(s), profile[:, k]) for k, s in enumerate(s_bins)}
-        cs = constant_speed_metrics(t, body["force"][:, 1], series, beta, V, rho, t_imp, beam=beam)
-        cs["pressure_filter_s"] = PRESSURE_FILTER_S
-        # Constant-speed entry is self-similar: Wagner's peak Cp is the same at every instant, and
-        # the peak sits at the spray root s = c / cos(beta), c proportional to t. So the peak of the
-        # pressure profile is taken at every sample and its median over the window where c is
-        # 0.2-0.9 of the half-beam is the estimate (robust to acoustic spikes); the maximum over
-        # bins and times (above) is reported too.
-        from .theory.wedge import wagner_constant_speed
-
-        tau = t - t_imp
-        wag = wagner_constant_speed(beta, V, np.maximum(tau, 1e-9), rho)
-        window = (tau > 0) & (wag.c >= 0.2 * 0.5 * beam) & (wag.c <= 0.9 * 0.5 * beam)
-        q = 0.5 * rho * V * V
-        k_peak = np.argmax(profile[window], axis=1)
-        cp_t = profile[window][np.arange(k_peak.size), k_peak] / q
-        s_ratio = s_bins[k_peak] / np.asarray(wag.s_peak)[window]
-        cs["Cp_peak_median"] = float(np.median(cp_t))
-        cs["Cp_peak_p10_p90"] = [float(np.percentile(cp_t, 10)), float(np.percentile(cp_t, 90))]
-        cs["Cp_peak_median_ratio_to_Wagner"] = cs["Cp_peak_median"] / cs["Cp_max_Wagner"]
-        cs["peak_position_over_Wagner_median"] = float(np.median(s_ratio))
-        t_peak = cs["sensors"][cs["Cp_max_sensor"]]["t_peak_after_impact"]
-        cs["peak_position_s"] = float(s_bins[list(series).index(cs["Cp_max_sensor"])])
-        cs["peak_time_after_impact"] = t_peak
-        metrics["constant_speed"] = cs
-        ok_cp = abs(cs["Cp_peak_median_ratio_to_Wagner"] - 1) <= 0.2
-        lo, hi = cs["Cp_peak_p10_p90"]
-        rows.append((f"peak Cp of the face-0 profile, median over the self-similar phase (10-90 %: {lo:.1f}-{hi:.1f})",
-                     f"{cs['Cp_max_Wagner']:.2f}", f"{cs['Cp_peak_median']:.2f}",
-                     f"{cs['Cp_peak_median_ratio_to_Wagner'] - 1:+.3f} (rel)", "pass" if ok_cp else "FAIL"))
-        rows.append(("its position s / Wagner's spray root c/cos(beta), median", "1", 
-                     f"{cs['peak_position_over_Wagner_median']:.3f}", "-", "-"))
-        rows.append(("largest Cp on face 0 (any bin, any time)", "-", f"{cs['Cp_max_observed']:.2f}",
-                     f"at s = {cs['peak_position_s']:.3f} m, {t_peak * 1e3:.1f} ms", "-"))
-        rows.append((f"F/(rho V^3 t) (c in 0.2-0.9 of B/2): von Karman {cs['force_coefficient_von_Karman']:.1f}, "
-                     f"Wagner {cs['force_coefficient_Wagner']:.1f}", "between", f"{cs['force_coefficient_measured']:.1f}",
-                     "-", "pass" if cs["between_von_karman_and_Wagner"] else "FAIL"))
-        rows.append(("F/(rho V^3 t) vs MLM (Korobkin 2004)", f"{cs['force_coefficient_MLM']:.1f}",
-                     f"{cs['force_coefficient_measured']:.1f}", f"{cs['force_ratio_to_MLM'] - 1:+.3f} (rel)", "-"))
-        cs["Cp_peak_median_ratio_to_MLM"] = cs["Cp_peak_median"] / cs["Cp_max_MLM"]
-        rows.append(("peak Cp (median, as above) vs MLM", f"{cs['Cp_max_MLM']:.2f}", f"{cs['Cp_peak_median']:.2f}",
-                     f"{cs['Cp_peak_median_ratio_to_MLM'] - 1:+.3f} (rel)", "-"))
-        metrics["pass"] = bool(ok_cp and cs["between_von_karman_and_Wagner"])
-        if plots:
-            plot_constant_speed(run_dir / "constant_speed.png", t, body["force"][:, 1], series, beta, V, rho, t_imp,
-                                beam=beam)
+        _score_constant_speed(run, metrics, rows, run_dir / "constant_speed.png" if plots else None)
     return metrics, rows
+
+
+@dataclass(frozen=True)
+class _WedgeRun:
+    """What the wedge scores read from one run: body series, sensors and impact."""
+    t: np.ndarray
+    body: dict
+    spec: dict
+    probes: dict
+    beta: float
+    beam: float
+    rho: float
+    g: float
+    t_impact: float
+    impact_speed: float
+
+
+def _score_free_drop(run: _WedgeRun, metrics: dict, rows: list, plot_path: Path | None) -> None:
+    """Free drop: peak deceleration and its time against momentum theory (the issue's criteria)
+    and the MLM, and the body sensors' peaks."""
+    from .theory.wedge import mlm_sensor_pressure
+    from .validation.wedge import free_drop_metrics, free_drop_theory, plot_free_drop
+
+    t, body, spec, probes = run.t, run.body, run.spec, run.probes
+    beta, beam, rho, g, t_imp, v_imp = run.beta, run.beam, run.rho, run.g, run.t_impact, run.impact_speed
+    a = moving_average(t, body["acceleration"][:, 1], ACCEL_FILTER_S)
+    fd = free_drop_metrics(t, a, beta, spec["mass"], v_imp, beam, rho, g, t_imp, acceleration_positive_down=False,
+                           unfiltered=body["acceleration"][:, 1])
+    fd["acceleration_filter_s"] = ACCEL_FILTER_S
+    metrics["free_drop"] = fd
+    ok_a = abs(fd["peak_deceleration_rel_error"]) <= 0.2
+    ok_t = abs(fd["t_peak_rel_error"]) <= 0.2
+    rows.append(("peak deceleration [m/s^2] (5 ms average) vs momentum theory", f"{fd['peak_deceleration_theory']:.2f}",
+                 f"{fd['peak_deceleration_sim']:.2f}", f"{fd['peak_deceleration_rel_error']:+.3f} (rel)",
+                 "pass" if ok_a else "FAIL"))
+    rows.append((f"time of peak after impact [s] (parabola through the top {1 - fd['t_peak_fit_level']:.0%})",
+                 f"{fd['t_peak_theory']:.4f}", f"{fd['t_peak_sim']:.4f}",
+                 f"{fd['t_peak_rel_error']:+.3f} (rel)", "pass" if ok_t else "FAIL"))
+    rows.append(("time of the largest sample after impact [s]", f"{fd['t_peak_argmax_theory']:.4f}",
+                 f"{fd['t_peak_argmax_sim']:.4f}", f"{fd['t_peak_argmax_rel_error']:+.3f} (rel)", "-"))
+    rows.append(("peak deceleration unfiltered [m/s^2]", "-", f"{fd['peak_deceleration_sim_unfiltered']:.2f}", "-", "-"))
+    # Beside the issue's reference: the modified Logvinovich model keeps the nonlinear terms that
+    # make Wagner's force an upper estimate at larger deadrise (Korobkin 2004)
+    mlm = fd["mlm"]
+    ok_mlm_a, ok_mlm_t = abs(mlm["peak_deceleration_rel_error"]) <= 0.2, abs(mlm["t_peak_rel_error"]) <= 0.2
+    rows.append(("peak deceleration [m/s^2] vs MLM (Korobkin 2004)", f"{mlm['peak_deceleration_theory']:.2f}",
+                 f"{mlm['peak_deceleration_sim']:.2f}", f"{mlm['peak_deceleration_rel_error']:+.3f} (rel)",
+                 "pass" if ok_mlm_a else "FAIL"))
+    rows.append(("time of peak after impact [s] vs MLM (parabola)", f"{mlm['t_peak_theory']:.4f}",
+                 f"{mlm['t_peak_sim']:.4f}", f"{mlm['t_peak_rel_error']:+.3f} (rel)",
+                 "pass" if ok_mlm_t else "FAIL"))
+    rows.append(("RMS of (averaged - theory) from impact to chine wetting / theory's peak: momentum theory, MLM",
+                 "-", f"{fd['curve_rms_rel']:.3f}, {mlm['curve_rms_rel']:.3f}", "-", "-"))
+    sensors = {}
+    t_probe = probes["time"]
+    mlm_drop = free_drop_theory(beta, spec["mass"], v_imp, beam, rho, g, model="mlm")
+    for s in spec["sensors"]:
+        series = probes[s["name"]]
+        peak = float(np.nanmax(moving_average(t_probe, series, PRESSURE_FILTER_S))) / 1e3
+        sensors[s["name"]] = {"distance": s["distance"], "peak_kPa": peak,
+                              "peak_kPa_unfiltered": float(np.nanmax(series)) / 1e3,
+                              "filter_s": PRESSURE_FILTER_S}
+        ref = f"{PAPER_P2_PEAK_KPA:.0f}" if s["name"] == "P2" and abs(beta - 15) < 1e-9 else "-"
+        rows.append((f"sensor {s['name']} ({s['distance']} m from the apex): peak [kPa] (0.5 ms average; "
+                     f"unfiltered {sensors[s['name']]['peak_kPa_unfiltered']:.1f})", ref, f"{peak:.1f}",
+                     "-" if ref == "-" else f"{peak / PAPER_P2_PEAK_KPA - 1:+.2f} (rel)", "-"))
+        # until the MLM's chine wetting: the model's pressure peak passes every sensor on the face
+        mlm_peak = float(mlm_sensor_pressure(s["distance"], beta, mlm_drop, rho).max()) / 1e3
+        sensors[s["name"]]["peak_kPa_MLM"] = mlm_peak
+        rows.append((f"sensor {s['name']}: peak [kPa] vs MLM (Korobkin 2004)", f"{mlm_peak:.1f}", f"{peak:.1f}",
+                     f"{peak / mlm_peak - 1:+.2f} (rel)" if mlm_peak > 0 else "-", "-"))
+    metrics["sensors"] = sensors
+    metrics["pass"] = bool(ok_a and ok_t)
+    metrics["pass_mlm"] = bool(ok_mlm_a and ok_mlm_t)
+    if plot_path is not None:
+        plot_free_drop(plot_path, t, body["acceleration"][:, 1], beta, spec["mass"], v_imp, beam,
+                       rho, g, t_imp, acceleration_positive_down=False, averaged=a,
+                       peak_times=(fd["t_peak_sim"], fd["t_peak_theory"]))
+
+
+def _score_constant_speed(run: _WedgeRun, metrics: dict, rows: list, plot_path: Path | None) -> None:
+    """Constant speed: the face-0 peak Cp and F/(rho V^3 t) against Wagner, von Karman and the MLM."""
+    from .theory.wedge import wagner_constant_speed
+    from .validation.wedge import constant_speed_metrics, plot_constant_speed
+
+    t, body, spec = run.t, run.body, run.spec
+    beta, beam, rho, t_imp = run.beta, run.beam, run.rho, run.t_impact
+    V = -spec["velocity"][1]
+    # the wall pressure along face 0 (bins of the exchanged force), 0.5 ms averages
+    face0 = body["wall_face_index"] == 0
+    profile = np.column_stack([moving_average(t, body["wall_pressure"][:, j], PRESSURE_FILTER_S)
+                               for j in np.flatnonzero(face0)])
+    s_bins = body["wall_s"][face0]
+    series = {f"wall_s{s:.3f}": (float(s), profile[:, k]) for k, s in enumerate(s_bins)}
+    cs = constant_speed_metrics(t, body["force"][:, 1], series, beta, V, rho, t_imp, beam=beam)
+    cs["pressure_filter_s"] = PRESSURE_FILTER_S
+    # Constant-speed entry is self-similar: Wagner's peak Cp is the same at every instant, and
+    # the peak sits at the spray root s = c / cos(beta), c proportional to t. So the peak of the
+    # pressure profile is taken at every sample and its median over the window where c is
+    # 0.2-0.9 of the half-beam is the estimate (robust to acoustic spikes); the maximum over
+    # bins and times (above) is reported too.
+    tau = t - t_imp
+    wag = wagner_constant_speed(beta, V, np.maximum(tau, 1e-9), rho)
+    window = (tau > 0) & (wag.c >= 0.2 * 0.5 * beam) & (wag.c <= 0.9 * 0.5 * beam)
+    q = 0.5 * rho * V * V
+    k_peak = np.argmax(profile[window], axis=1)
+    cp_t = profile[window][np.arange(k_peak.size), k_peak] / q
+    s_ratio = s_bins[k_peak] / np.asarray(wag.s_peak)[window]
+    cs["Cp_peak_median"] = float(np.median(cp_t))
+    cs["Cp_peak_p10_p90"] = [float(np.percentile(cp_t, 10)), float(np.percentile(cp_t, 90))]
+    cs["Cp_peak_median_ratio_to_Wagner"] = cs["Cp_peak_median"] / cs["Cp_max_Wagner"]
+    cs["peak_position_over_Wagner_median"] = float(np.median(s_ratio))
+    t_peak = cs["sensors"][cs["Cp_max_sensor"]]["t_peak_after_impact"]
+    cs["peak_position_s"] = float(s_bins[list(series).index(cs["Cp_max_sensor"])])
+    cs["peak_time_after_impact"] = t_peak
+    metrics["constant_speed"] = cs
+    ok_cp = abs(cs["Cp_peak_median_ratio_to_Wagner"] - 1) <= 0.2
+    lo, hi = cs["Cp_peak_p10_p90"]
+    rows.append((f"peak Cp of the face-0 profile, median over the self-similar phase (10-90 %: {lo:.1f}-{hi:.1f})",
+                 f"{cs['Cp_max_Wagner']:.2f}", f"{cs['Cp_peak_median']:.2f}",
+                 f"{cs['Cp_peak_median_ratio_to_Wagner'] - 1:+.3f} (rel)", "pass" if ok_cp else "FAIL"))
+    rows.append(("its position s / Wagner's spray root c/cos(beta), median", "1", 
+                 f"{cs['peak_position_over_Wagner_median']:.3f}", "-", "-"))
+    rows.append(("largest Cp on face 0 (any bin, any time)", "-", f"{cs['Cp_max_observed']:.2f}",
+                 f"at s = {cs['peak_position_s']:.3f} m, {t_peak * 1e3:.1f} ms", "-"))
+    rows.append((f"F/(rho V^3 t) (c in 0.2-0.9 of B/2): von Karman {cs['force_coefficient_von_Karman']:.1f}, "
+                 f"Wagner {cs['force_coefficient_Wagner']:.1f}", "between", f"{cs['force_coefficient_measured']:.1f}",
+                 "-", "pass" if cs["between_von_karman_and_Wagner"] else "FAIL"))
+    rows.append(("F/(rho V^3 t) vs MLM (Korobkin 2004)", f"{cs['force_coefficient_MLM']:.1f}",
+                 f"{cs['force_coefficient_measured']:.1f}", f"{cs['force_ratio_to_MLM'] - 1:+.3f} (rel)", "-"))
+    cs["Cp_peak_median_ratio_to_MLM"] = cs["Cp_peak_median"] / cs["Cp_max_MLM"]
+    rows.append(("peak Cp (median, as above) vs MLM", f"{cs['Cp_max_MLM']:.2f}", f"{cs['Cp_peak_median']:.2f}",
+                 f"{cs['Cp_peak_median_ratio_to_MLM'] - 1:+.3f} (rel)", "-"))
+    metrics["pass"] = bool(ok_cp and cs["between_von_karman_and_Wagner"])
+    if plot_path is not None:
+        plot_constant_speed(plot_path, t, body["force"][:, 1], series, beta, V, rho, t_imp,
+                            beam=beam)
 
 
 VALIDATIONS = {
