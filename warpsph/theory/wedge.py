@@ -370,16 +370,6 @@ class FreeDropResult:
         }
 
 
-def _free_drop_acceleration(zeta: float, V: float, M: float, rho: float, k: float, g_eff: float) -> float:
-    """dV/dt from d/dt[(M + m_a) V] = M g with m_a = rho pi c^2/2, c = k zeta [vK29; W32; F05 ch. 8].
-
-    Expanding the derivative: (M + m_a) dV/dt = M g - V dm_a/dt, dm_a/dt = rho pi c (k V).
-    """
-    c = k * zeta
-    m_a = 0.5 * rho * math.pi * c * c
-    return (M * g_eff - rho * math.pi * c * k * V * V) / (M + m_a)
-
-
 def _rk4_step(zeta: float, V: float, h: float, accel) -> tuple[float, float]:
     """One classical Runge-Kutta step of d(zeta)/dt = V, dV/dt = accel(zeta, V)."""
     k1z, k1v = V, accel(zeta, V)
@@ -463,23 +453,25 @@ def free_drop_momentum_theory(
         k = von_karman_wetting_factor(beta)
     else:
         raise ValueError(f"wetting must be 'wagner' or 'von_karman', got {wetting!r}")
-
-
-    def accel(z: float, v: float) -> float:
-        return _free_drop_acceleration(z, v, M, rho, k, g_eff)
-
-    t_arr, z_arr, v_arr = _integrate_to_chine(accel, V0, 0.5 * beam / k, dt, max_steps)
-    c_arr = k * z_arr
-    m_a = 0.5 * rho * math.pi * c_arr**2
-    a_arr = (M * g_eff - rho * math.pi * c_arr * k * v_arr**2) / (M + m_a)
+    # m_a = rho pi c^2 / 2, so V dm_a/dt = rho pi k^2 V^2 zeta: C_F = pi k^2, J = pi / 2
     params = {"beta_deg": beta, "mass_per_length": M, "V0": V0, "beam": beam, "rho": rho, "g": g_eff,
               "wetting": wetting}
-    return _free_drop_result(t_arr, z_arr, v_arr, a_arr, c_arr, m_a, params)
+    return _added_mass_free_drop(M, V0, beam, rho, g_eff, k, math.pi * k * k, 0.5 * math.pi, dt, max_steps, params)
 
 
-def _integrate_to_chine(accel, V0: float, zeta_chine: float, dt: float, max_steps: int):
-    """RK4 of d(zeta)/dt = V, dV/dt = accel(zeta, V) from zeta = 0, V = V0 until zeta = zeta_chine
-    (the last step shortened to land on it). Returns the arrays t, zeta, V."""
+def _added_mass_free_drop(M: float, V0: float, beam: float, rho: float, g_eff: float, k: float,
+                          force_coefficient: float, mass_coefficient: float, dt: float, max_steps: int,
+                          params: dict) -> FreeDropResult:
+    """Free drop under the vertical fluid force F = C_F rho V^2 zeta + J rho c^2 dV/dt, c = k zeta:
+
+        dV/dt = (M g - C_F rho V^2 zeta) / (M + J rho c^2),
+
+    by RK4 from zeta = 0, V = V0 until c = B/2 (the last step shortened to land on it)."""
+
+    def accel(z: float, v: float) -> float:
+        return (M * g_eff - force_coefficient * rho * v * v * z) / (M + mass_coefficient * rho * (k * z) ** 2)
+
+    zeta_chine = 0.5 * beam / k
     ts, zs, vs = [0.0], [0.0], [V0]
     t, z, v = 0.0, 0.0, V0
     for _ in range(max_steps):
@@ -494,15 +486,18 @@ def _integrate_to_chine(accel, V0: float, zeta_chine: float, dt: float, max_step
             ts.append(t + h)
             zs.append(zeta_chine)
             vs.append(v_new)
-            return np.array(ts), np.array(zs), np.array(vs)
+            break
         t, z, v = t + dt, z_new, v_new
         ts.append(t)
         zs.append(z)
         vs.append(v)
-    raise ValueError(f"chine not reached within max_steps={max_steps}; increase dt or max_steps")
+    else:
+        raise ValueError(f"chine not reached within max_steps={max_steps}; increase dt or max_steps")
 
-
-def _free_drop_result(t_arr, z_arr, v_arr, a_arr, c_arr, m_a, params: dict) -> FreeDropResult:
+    t_arr, z_arr, v_arr = np.array(ts), np.array(zs), np.array(vs)
+    c_arr = k * z_arr
+    m_a = mass_coefficient * rho * c_arr**2
+    a_arr = (M * g_eff - force_coefficient * rho * v_arr**2 * z_arr) / (M + m_a)
     i_peak = int(np.argmin(a_arr))
     return FreeDropResult(
         t=t_arr,
@@ -515,7 +510,7 @@ def _free_drop_result(t_arr, z_arr, v_arr, a_arr, c_arr, m_a, params: dict) -> F
         acceleration_at_peak=float(a_arr[i_peak]),
         t_peak=float(t_arr[i_peak]),
         t_chine=float(t_arr[-1]),
-        zeta_chine=float(z_arr[-1]),
+        zeta_chine=float(zeta_chine),
         V_chine=float(v_arr[-1]),
         params=params,
     )
@@ -633,19 +628,23 @@ def mlm_wedge(beta_deg: float) -> MLMWedge:
     )
 
 
-def mlm_pressure_distribution(x, zeta: float, V: float, beta_deg: float, rho: float = 1000.0, V_dot: float = 0.0):
+def mlm_pressure_distribution(x, zeta, V, beta_deg: float, rho: float = 1000.0, V_dot=0.0):
     """MLM face pressure of a wedge [K04] (formula in :func:`mlm_velocity_pressure`).
 
     Args:
         x: horizontal coordinate(s) from the wedge centreline [m].
         zeta: apex depth below the undisturbed surface [m] (> 0); c = pi zeta / (2 tan beta).
         V: downward body speed [m/s]; V_dot: dV/dt, positive when speeding up downwards [m/s^2].
+        ``x``, ``zeta``, ``V`` and ``V_dot`` broadcast against each other (a profile at one instant,
+        or a sensor's history).
 
     Returns:
         Gauge pressure [Pa]; 0 beyond the model's wetted face |x| >= x* (see :func:`mlm_wedge`).
         Its integral over x is the force of :func:`mlm_wedge`.
     """
-    zeta = _check_positive("zeta", zeta)
+    zeta = np.asarray(zeta, dtype=float)
+    if not (np.all(zeta > 0.0) and np.all(np.isfinite(zeta))):
+        raise ValueError(f"zeta must be positive and finite, got {zeta!r}")
     rho = _check_positive("rho", rho)
     coeffs = mlm_wedge(beta_deg)
     slope = math.tan(math.radians(coeffs.beta_deg))
@@ -653,8 +652,8 @@ def mlm_pressure_distribution(x, zeta: float, V: float, beta_deg: float, rho: fl
     x_arr = np.abs(np.asarray(x, dtype=float))
     wet = x_arr < coeffs.zero_pressure_fraction * c
     xi = np.where(wet, x_arr / c, 0.0)
-    p = rho * V * V * np.asarray(mlm_velocity_pressure(xi, beta_deg))
-    p = p + rho * V_dot * (c * np.sqrt(1.0 - xi * xi) + x_arr * slope - zeta)
+    p = rho * np.square(V) * np.asarray(mlm_velocity_pressure(xi, beta_deg))
+    p = p + rho * np.asarray(V_dot) * (c * np.sqrt(1.0 - xi * xi) + x_arr * slope - zeta)
     return _maybe_scalar(np.where(wet, p, 0.0))
 
 
@@ -664,9 +663,11 @@ def mlm_sensor_pressure(s_along_face: float, beta_deg: float, drop: FreeDropResu
     :func:`free_drop_mlm`); one value per ``drop.t``, 0 while the sensor is dry."""
     s = _check_positive("s_along_face", s_along_face)
     x = s * math.cos(math.radians(_check_beta(beta_deg)))
-    p = np.zeros_like(np.asarray(drop.t, dtype=float))
-    for i in np.flatnonzero(np.asarray(drop.zeta) > 0.0):
-        p[i] = mlm_pressure_distribution(x, drop.zeta[i], drop.V[i], beta_deg, rho, V_dot=drop.acceleration[i])
+    zeta = np.asarray(drop.zeta, dtype=float)
+    p = np.zeros_like(zeta)
+    entered = zeta > 0.0
+    p[entered] = mlm_pressure_distribution(x, zeta[entered], np.asarray(drop.V)[entered], beta_deg, rho,
+                                           V_dot=np.asarray(drop.acceleration)[entered])
     return p
 
 
@@ -693,20 +694,11 @@ def free_drop_mlm(
     """
     beta, M, V0, beam, rho, dt, g_eff = _free_drop_inputs(beta_deg, mass_per_length, V0, beam, rho, dt, g,
                                                           include_gravity)
-    k = wagner_wetting_factor(beta)
     coeffs = mlm_wedge(beta)
-    c_f, j_m = coeffs.force_coefficient, coeffs.added_mass_coefficient
-
-    def accel(z: float, v: float) -> float:
-        return (M * g_eff - c_f * rho * v * v * z) / (M + j_m * rho * (k * z) ** 2)
-
-    t_arr, z_arr, v_arr = _integrate_to_chine(accel, V0, 0.5 * beam / k, dt, max_steps)
-    c_arr = k * z_arr
-    m_a = j_m * rho * c_arr**2
-    a_arr = (M * g_eff - c_f * rho * v_arr**2 * z_arr) / (M + m_a)
     params = {"beta_deg": beta, "mass_per_length": M, "V0": V0, "beam": beam, "rho": rho, "g": g_eff,
               "model": "mlm"}
-    return _free_drop_result(t_arr, z_arr, v_arr, a_arr, c_arr, m_a, params)
+    return _added_mass_free_drop(M, V0, beam, rho, g_eff, wagner_wetting_factor(beta), coeffs.force_coefficient,
+                                 coeffs.added_mass_coefficient, dt, max_steps, params)
 
 
 # --------------------------------------------------------------------------------------------
