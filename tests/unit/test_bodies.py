@@ -14,7 +14,7 @@ from warpsph.solver import Solver
 from warpsph.state import initial_state
 from warpsph.kernels.probes import shepard_pressure_kernel
 from warpsph.simulation import Simulation
-from tests.conftest import tank_dict
+from sph_fixtures import tank_dict
 
 
 def _coverage(sim, points):

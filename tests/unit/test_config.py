@@ -3,7 +3,7 @@ import pytest
 
 from warpsph.config import SceneError, load_scene_file, scene_from_dict
 from warpsph.scenes import scene_names, scene_path
-from tests.conftest import tank_dict
+from sph_fixtures import tank_dict
 
 
 def test_named_scenes_load():

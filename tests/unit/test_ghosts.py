@@ -6,7 +6,7 @@ import warp as wp
 from warpsph.config import scene_from_dict
 from warpsph.kernels.probes import shepard_pressure_kernel
 from warpsph.simulation import Simulation
-from tests.conftest import tank_dict
+from sph_fixtures import tank_dict
 
 
 def _coverage(sim, points):

@@ -6,7 +6,7 @@ import warp as wp
 from warpsph.initial import lattice
 from warpsph.kernels.mls import mls_density_kernel
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
-from tests.conftest import neighbour_set
+from sph_fixtures import neighbour_set
 
 
 def _mls(x, rho, m, h, name="gaussian"):

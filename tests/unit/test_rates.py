@@ -8,7 +8,7 @@ from warpsph.initial import lattice, tait_b
 from warpsph.kernels.eos import TaitEOS, tait_pressure  # noqa: F401
 from warpsph.kernels.rates import continuity_momentum_kernel
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
-from tests.conftest import neighbour_set
+from sph_fixtures import neighbour_set
 
 
 def _eos(c0=20.0):

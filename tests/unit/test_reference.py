@@ -10,19 +10,40 @@ import pytest
 from warpsph.validation import reference as ref
 
 WEDGE_TABLE = "wedge_constant_velocity_wagner_vonkarman_COMPUTED.csv"
-SHARED = Path("/work/shared/reference")
 
 
 @pytest.fixture
 def shared_dir(monkeypatch):
-    if not (SHARED / WEDGE_TABLE).is_file():
-        pytest.skip(f"{SHARED} with {WEDGE_TABLE} not available on this machine")
+    """The reference data as a user gets it: the copy shipped in the installed package."""
     monkeypatch.delenv(ref.ENV_VAR, raising=False)
-    return SHARED
+    return ref.reference_dir()
 
 
-def test_default_search_finds_shared(shared_dir):
-    assert (ref.reference_dir() / WEDGE_TABLE).is_file()
+def test_default_is_the_packaged_copy_with_its_provenance(shared_dir):
+    import warpsph
+
+    assert shared_dir == ref.PACKAGED_DIR
+    assert shared_dir.is_relative_to(Path(warpsph.__file__).parent)
+    assert (shared_dir / WEDGE_TABLE).is_file()
+    assert (shared_dir / "README.md").read_text().startswith("# Reference data")  # the provenance
+
+
+def test_every_file_validation_uses_is_shipped(shared_dir):
+    from warpsph.theory.wedge import CONSTANT_VELOCITY_TABLE
+    from warpsph.validation import dambreak
+
+    def csv_names(value):
+        if isinstance(value, str):
+            return {value} if value.endswith(".csv") else set()
+        if isinstance(value, (dict, tuple, list)):
+            items = value.values() if isinstance(value, dict) else value
+            return set().union(*map(csv_names, items)) if items else set()
+        return set()
+
+    used = {CONSTANT_VELOCITY_TABLE} | csv_names(vars(dambreak))
+    assert len(used) > 10
+    missing = sorted(name for name in used if not (shared_dir / name).is_file())
+    assert not missing
 
 
 def test_load_real_file(shared_dir):
@@ -65,14 +86,13 @@ def test_env_var_pointing_nowhere(tmp_path, monkeypatch):
         ref.reference_dir()
 
 
-def test_no_directory_found_lists_places(tmp_path, monkeypatch):
+def test_missing_packaged_copy_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.delenv(ref.ENV_VAR, raising=False)
-    fake = [tmp_path / "a", tmp_path / "b"]
-    monkeypatch.setattr(ref, "_candidate_dirs", lambda: fake)
+    monkeypatch.setattr(ref, "PACKAGED_DIR", tmp_path / "gone")
     with pytest.raises(FileNotFoundError) as info:
         ref.reference_dir()
     msg = str(info.value)
-    assert ref.ENV_VAR in msg and all(str(p) in msg for p in fake)
+    assert ref.ENV_VAR in msg and str(tmp_path / "gone") in msg
 
 
 def test_every_shared_file_parses(shared_dir):

@@ -6,7 +6,7 @@ import warp as wp
 from warpsph.initial import lattice
 from warpsph.kernels.shifting import shifting_kernel
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
-from tests.conftest import neighbour_set
+from sph_fixtures import neighbour_set
 
 DX = 0.01
 H = 1.33 * DX

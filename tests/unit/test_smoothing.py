@@ -8,7 +8,7 @@ import warp as wp
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
 from warpsph.initial import lattice
 from warpsph.kernels.probes import shepard_pressure_kernel
-from tests.conftest import neighbour_set
+from sph_fixtures import neighbour_set
 
 
 def _eval(sm, r, h):

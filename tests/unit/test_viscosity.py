@@ -8,7 +8,7 @@ from warpsph.initial import lattice
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
 from warpsph.kernels.viscosity import laminar_viscosity_kernel
 from warpsph.simulation import Simulation
-from tests.conftest import neighbour_set, tank_dict
+from sph_fixtures import neighbour_set, tank_dict
 
 NU = 1.0e-3
 

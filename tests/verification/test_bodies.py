@@ -5,7 +5,7 @@ import pytest
 from warpsph.config import load_scene_file, scene_from_dict
 from warpsph.scenes import scene_path
 from warpsph.simulation import Simulation
-from tests.conftest import tank_dict
+from sph_fixtures import tank_dict
 
 
 def _box_in_water(res=40.0):

@@ -5,7 +5,7 @@ import pytest
 from warpsph.config import scene_from_dict
 from warpsph.initial import eos_hydrostatic_pressure
 from warpsph.simulation import Simulation
-from tests.conftest import tank_dict
+from sph_fixtures import tank_dict
 
 
 def _run_tank(t_end, **over):

@@ -11,7 +11,7 @@ import pytest
 
 from warpsph.config import scene_from_dict
 from warpsph.simulation import Simulation
-from tests.conftest import tank_dict
+from sph_fixtures import tank_dict
 
 D, L, U, NU = 0.1, 1.0, 0.05, 0.01
 

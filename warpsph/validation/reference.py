@@ -1,8 +1,9 @@
 """Locate and read the reference data sets used for validation (dam break, wedge slamming).
 
-The reference CSVs live outside the package (``shared/reference`` next to the checkout), because
-they are data with their own provenance, not code. Every file starts with ``#`` comment lines
-(source, units, caveats), then one header row, then numeric rows.
+The reference CSVs ship inside the package (``warpsph/data/reference``, with the README that gives
+each file's provenance), so ``warpsph validate`` works wherever the package is installed; the
+environment variable ``WARPSPH_REFERENCE`` points at another copy instead. Every file starts with
+``#`` comment lines (source, units, caveats), then one header row, then numeric rows.
 
 Public API (other modules depend on these exact names and signatures):
 
@@ -22,30 +23,16 @@ import numpy as np
 
 ENV_VAR = "WARPSPH_REFERENCE"
 
-# warpsph/validation/reference.py -> parents[1] is the `warpsph` package dir, parents[2] the repo root.
-_REPO_ROOT = Path(__file__).resolve().parents[2]
-
-
-def _candidate_dirs() -> list[Path]:
-    """Default search order when WARPSPH_REFERENCE is not set."""
-    cwd = Path.cwd()
-    return [
-        _REPO_ROOT.parent / "shared" / "reference",
-        cwd.parent / "shared" / "reference",
-        cwd / "shared" / "reference",
-    ]
+PACKAGED_DIR = Path(__file__).resolve().parents[1] / "data" / "reference"
 
 
 def reference_dir() -> Path:
-    """Return the directory holding the reference CSVs.
-
-    Order: the ``WARPSPH_REFERENCE`` environment variable if set (it must then exist: an explicit
-    setting that is wrong should fail loudly rather than silently fall back to other data), else
-    the first existing of ``<repo root>/../shared/reference``, ``<cwd>/../shared/reference``,
-    ``<cwd>/shared/reference``.
+    """The directory holding the reference CSVs: ``$WARPSPH_REFERENCE`` if set (it must then
+    exist: an explicit setting that is wrong fails loudly rather than falling back to other data),
+    else the copy shipped in the package.
 
     Raises:
-        FileNotFoundError: listing every place tried and naming ``WARPSPH_REFERENCE``.
+        FileNotFoundError: naming the setting or the package directory.
     """
     env = os.environ.get(ENV_VAR)
     if env:
@@ -55,15 +42,11 @@ def reference_dir() -> Path:
         raise FileNotFoundError(
             f"{ENV_VAR} is set to {str(path)!r}, which is not an existing directory."
         )
-    tried = _candidate_dirs()
-    for path in tried:
-        if path.is_dir():
-            return path
-    listing = "\n  ".join(str(p) for p in tried)
+    if PACKAGED_DIR.is_dir():
+        return PACKAGED_DIR
     raise FileNotFoundError(
-        "No reference data directory found. Tried:\n  "
-        f"{listing}\nSet the environment variable {ENV_VAR} to the directory holding the "
-        "reference CSVs."
+        f"The reference data shipped with warpsph is missing ({PACKAGED_DIR}): reinstall the "
+        f"package, or set {ENV_VAR} to a directory holding the reference CSVs."
     )
 
 
