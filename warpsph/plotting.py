@@ -9,4 +9,14 @@ def new_figure(size: tuple[float, float]):
         from matplotlib.figure import Figure
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("plots need matplotlib: python -m pip install '.[plot]' (or matplotlib)") from exc
-    return Figure(figsize=size, layout="constrained")
+
+    class RecordedFigure(Figure):
+        """Saved into a run directory, the PNG is recorded there, so `--overwrite` removes it."""
+
+        def savefig(self, fname, *args, **kwargs):
+            super().savefig(fname, *args, **kwargs)
+            from .io.outdir import record
+
+            record(fname)
+
+    return RecordedFigure(figsize=size, layout="constrained")

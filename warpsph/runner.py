@@ -14,6 +14,7 @@ from .config import Scene
 from .initial import tait_b, tait_pressure_np
 from .io.csv import ProbeCsv
 from .io.hdf5 import RunFile
+from .io.outdir import remove_run_files
 from .simulation import BlowUpError, Simulation, load_checkpoint, save_checkpoint
 
 
@@ -81,10 +82,15 @@ class _Progress:
 
 
 def prepare_out_dir(out_dir: Path, overwrite: bool) -> Path:
+    """A directory for a new run. With overwrite, an earlier run's files go first (all of them:
+    a stale checkpoint, run.usdc or frame left behind would be mixed into the new run by resume
+    and the USD writer); files warpsph did not write stay."""
     out_dir = Path(out_dir)
-    if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
-        raise FileExistsError(f"output directory '{out_dir}' exists and is not empty; "
-                              f"pass --overwrite or choose another --out")
+    if out_dir.exists() and any(out_dir.iterdir()):
+        if not overwrite:
+            raise FileExistsError(f"output directory '{out_dir}' exists and is not empty; "
+                                  f"pass --overwrite or choose another --out")
+        remove_run_files(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     return out_dir
 
@@ -243,7 +249,7 @@ def resume(out_dir: str | Path, device: str = "cpu", progress: bool = True) -> R
     scene = scene_from_dict(json.loads((out_dir / "scene.json").read_text()))
     sim, compile_time = _build(scene, device)
     extra = load_checkpoint(sim, ck)
-    h5 = RunFile.reopen(out_dir / "run.h5", extra["n_samples"], extra["n_frames"])
+    h5 = RunFile.reopen(out_dir / "run.h5", sim.probes.names, extra["n_samples"], extra["n_frames"])
     if sim.probes.bodies is not None:
         h5.restore_body_masks(sim.probes.bodies)
     csv = ProbeCsv.reopen(out_dir / "probes.csv", extra["n_samples"])

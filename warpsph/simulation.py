@@ -79,27 +79,29 @@ def save_checkpoint(sim: Simulation, path, extra: dict) -> None:
     dt history, integrator bookkeeping, counters; written to a temporary file and renamed, so a
     crash while writing leaves the previous checkpoint intact."""
     import json
-    import os
     from pathlib import Path
 
     import h5py
 
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
+    from .io.hdf5 import replace_atomically
+
     st = sim.state
-    with h5py.File(tmp, "w") as f:
-        for name in CHECKPOINT_ARRAYS:
-            arr = getattr(st, name)
-            if arr is not None:
-                f[name] = arr.numpy()
-        if st.body is not None:
-            f["body_pos"] = st.body.pos.numpy()
-            f["body_vel"] = st.body.vel.numpy()
-        for name in REFLECTION_COUNTERS:
-            f[name] = getattr(sim.solver, name).numpy()
-        f.attrs.update(time=st.time, step=st.step, dt_prev=st.dt_prev, history=json.dumps(st.history),
-                       evaluations=sim.evaluations, extra=json.dumps(extra))
-    os.replace(tmp, path)
+
+    def write(tmp):
+        with h5py.File(tmp, "w") as f:
+            for name in CHECKPOINT_ARRAYS:
+                arr = getattr(st, name)
+                if arr is not None:
+                    f[name] = arr.numpy()
+            if st.body is not None:
+                f["body_pos"] = st.body.pos.numpy()
+                f["body_vel"] = st.body.vel.numpy()
+            for name in REFLECTION_COUNTERS:
+                f[name] = getattr(sim.solver, name).numpy()
+            f.attrs.update(time=st.time, step=st.step, dt_prev=st.dt_prev, history=json.dumps(st.history),
+                           evaluations=sim.evaluations, extra=json.dumps(extra))
+
+    replace_atomically(Path(path), write)
 
 
 def load_checkpoint(sim: Simulation, path) -> dict:

@@ -1,4 +1,5 @@
 """Output files: USD stage against the HDF5 frames, --no-usd, interrupted runs, inspect/plot/snapshot."""
+import json
 import signal
 import subprocess
 import sys
@@ -63,7 +64,7 @@ def test_interrupted_run_keeps_valid_files(tmp_path):
     out = tmp_path / "int"
     cmd = [sys.executable, "-m", "warpsph", "scene", "tank", "--resolution", "20", "--t-end", "30",
            "--set", "run.output_interval=0.02", "--out", str(out), "--quiet"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     deadline = time.time() + 240
     while time.time() < deadline:  # wait until it has flushed some samples
         time.sleep(1.0)
@@ -83,6 +84,30 @@ def test_interrupted_run_keeps_valid_files(tmp_path):
     assert stage.GetPrimAtPath("/World/Fluid").IsValid()
     rows = (out / "probes.csv").read_text().splitlines()
     assert len(rows) - 1 == t.size
+
+
+def test_overwrite_removes_exactly_the_files_of_the_earlier_run(tmp_path):
+    """A stale checkpoint, run.usdc, frame or plot left by --overwrite would be combined with the
+    new run (by resume and the USD writer); a user's own files in the folder must survive."""
+    out = tmp_path / "o"
+    cli = CliRunner()
+    first = ["scene", "tank", "--resolution", "10", "--t-end", "0.2", "--set", "run.checkpoint_every=1",
+             "--out", str(out), "--quiet"]
+    assert cli.invoke(app, first).exit_code == 0
+    assert {"checkpoint.h5", "run.usdc", "frames", "probe_p_c50.png"} <= {p.name for p in out.iterdir()}
+    (out / "notes.txt").write_text("mine")
+    (out / "my_figure.png").write_bytes(b"mine")
+    (out / "frames" / "README").write_text("mine too")
+    second = ["scene", "tank", "--resolution", "10", "--t-end", "0.1", "--set", "run.checkpoint_every=0",
+              "--set", "run.frame_rate=0", "--no-usd", "--no-plots", "--out", str(out), "--quiet"]
+    assert cli.invoke(app, second).exit_code == 2  # without --overwrite: refused, nothing touched
+    assert (out / "checkpoint.h5").exists()
+    res = cli.invoke(app, [*second, "--overwrite"])
+    assert res.exit_code == 0, res.output
+    left = {p.relative_to(out).as_posix() for p in out.rglob("*")}
+    assert left == {"run.h5", "probes.csv", "scene.json", "notes.txt", "my_figure.png", "frames", "frames/README"}
+    with h5py.File(out / "run.h5", "r") as f:
+        assert "frames" not in f and json.loads(f.attrs["scene"])["run"]["t_end"] == 0.1
 
 
 def test_inspect_plot_snapshot(tmp_path):

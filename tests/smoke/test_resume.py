@@ -1,4 +1,12 @@
-"""Checkpoints and `warpsph resume`: an interrupted and resumed run equals an uninterrupted one."""
+"""Checkpoints and `warpsph resume`: an interrupted, or killed, and resumed run equals an
+uninterrupted one, series by series by name."""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
 import h5py
 import numpy as np
 import pytest
@@ -36,6 +44,9 @@ def _series(path):
     ("tank", ["numerics.resolution=20", "run.t_end=0.3", "run.frame_rate=50", "run.checkpoint_every=3",
               "run.output_interval=0.05"], True),
     ("wedge15", ["numerics.resolution=30", "parameters.after_impact=0.02", "run.checkpoint_every=10"], False),
+    # probe names out of alphabetical order: a resume once wrote each series under another's name
+    ("dambreak", ["numerics.resolution=16", "run.t_end=0.6", "run.frame_rate=20", "run.checkpoint_every=3",
+                  "run.output_interval=0.05"], True),
 ])
 def test_resumed_run_matches_uninterrupted(tmp_path, monkeypatch, name, sets, exact):
     scene = load_scene_file(scene_path(name), sets)
@@ -72,3 +83,92 @@ def test_resume_without_checkpoint_is_a_clear_error(tmp_path):
     runner.run(scene, tmp_path / "r", progress=False, usd=False)
     res = CliRunner().invoke(app, ["resume", str(tmp_path / "r")])
     assert res.exit_code == 2 and "no checkpoint.h5" in res.output
+
+
+TANK = ["numerics.resolution=20", "run.t_end=0.4", "run.frame_rate=50", "run.checkpoint_every=2",
+        "run.output_interval=0.02"]
+
+
+def _warpsph(*args, cwd):
+    """The installed command, run from a folder away from the checkout (so that `python -m` cannot
+    import the source tree instead)."""
+    return [sys.executable, "-m", "warpsph", *args], dict(cwd=cwd, stdout=subprocess.PIPE,
+                                                         stderr=subprocess.PIPE, text=True)
+
+
+def _samples(path):
+    try:
+        with h5py.File(path, "r") as f:
+            return f["probes/time"].size
+    except (OSError, KeyError):
+        return 0
+
+
+@pytest.mark.parametrize("kill_at", [0.3, 0.7])
+def test_killed_run_keeps_its_files_and_resumes_to_the_uninterrupted_series(tmp_path, kill_at):
+    """SIGKILL cannot be handled: what is on disk when it lands must be a valid run."""
+    scene = load_scene_file(scene_path("tank"), TANK)
+    runner.run(scene, tmp_path / "full", progress=False)
+    full = _series(tmp_path / "full" / "run.h5")
+    kill_after_samples = int(kill_at * full[0]["time"].size)
+    cut = tmp_path / "cut"
+    sets = [a for s in TANK for a in ("--set", s)]
+    cmd, kw = _warpsph("scene", "tank", *sets, "--out", str(cut), "--quiet", "--no-plots", cwd=tmp_path)
+    proc = subprocess.Popen(cmd, **kw)
+    deadline = time.time() + 240
+    while _samples(cut / "run.h5") < kill_after_samples and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    probes, _, frames, status = _series(cut / "run.h5")  # opens: the kill left a complete file
+    assert status == "running"
+    n = probes["time"].size
+    assert kill_after_samples <= n < full[0]["time"].size
+    for name, values in probes.items():  # every sample up to the last flush, as in the full run
+        np.testing.assert_array_equal(values, full[0][name][:n])
+    for k, position in frames.items():
+        np.testing.assert_array_equal(position, full[2][k])
+    cmd, kw = _warpsph("resume", str(cut), "--quiet", cwd=tmp_path)
+    done = subprocess.run(cmd, **kw, timeout=300)
+    assert done.returncode == 0, done.stderr
+    probes, _, frames, status = _series(cut / "run.h5")
+    assert status == "completed" and probes.keys() == full[0].keys() and frames.keys() == full[2].keys()
+    for name in probes:
+        np.testing.assert_array_equal(probes[name], full[0][name])
+    for k in frames:
+        np.testing.assert_array_equal(frames[k], full[2][k])
+
+
+KILLED_MID_FLUSH = textwrap.dedent("""
+    import os, signal, sys
+    import numpy as np
+    from warpsph.io.hdf5 import RunFile
+
+    h5 = RunFile(sys.argv[1], '{"bodies": []}', 10, ["b", "a"], {"a": "Pa", "b": "m"})
+    h5.append_probes([0.0, 0.1], [[1.0, 2.0], [3.0, 4.0]])
+    h5.flush()
+    h5.append_probes([0.2], [[5.0, 6.0]])
+    write = h5._write
+
+    def write_then_die(tmp):
+        write(tmp)
+        with open(tmp, "r+b") as handle:  # the new file half on disk, as a kill mid-write leaves it
+            handle.truncate(os.path.getsize(tmp) // 2)
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    h5._write = write_then_die
+    h5.flush()
+""")
+
+
+def test_a_kill_in_the_middle_of_a_flush_leaves_the_previous_complete_file(tmp_path):
+    path = tmp_path / "run.h5"
+    done = subprocess.run([sys.executable, "-c", KILLED_MID_FLUSH, str(path)], cwd=tmp_path, timeout=120)
+    assert done.returncode == -signal.SIGKILL
+    with h5py.File(path, "r") as f:
+        np.testing.assert_array_equal(f["probes/time"][()], [0.0, 0.1])
+        np.testing.assert_array_equal(f["probes/b"][()], [1.0, 3.0])
+        np.testing.assert_array_equal(f["probes/a"][()], [2.0, 4.0])
+        assert f.attrs["status"] == "running"

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import h5py
@@ -10,157 +11,201 @@ import numpy as np
 from .. import __version__
 
 
-class RunFile:
-    """`/probes/time` [s] and `/probes/<name>` (SI units, attribute `units`), root attributes
-    `scene` (resolved scene, JSON), `version`, `particle_count`, `steps`, `wall_time_s`,
-    `compile_time_s`, `status`. Datasets are extendable and flushed at every output interval, so
-    an interrupted run keeps every sample taken so far."""
+FRAMES_DIR = "frames"
+
+
+def replace_atomically(path: Path, write) -> None:
+    """Write a file through `write(tmp_path)` to a temporary sibling, make it durable, and rename
+    it over `path`: os.replace is atomic, so a reader (or a kill at any moment) sees either the
+    previous complete file or the new one, never a half-written HDF5 file."""
+    tmp = path.with_name(path.name + ".tmp")
+    write(tmp)
+    with open(tmp, "rb+") as handle:
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+    directory = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(directory)  # the rename itself survives a power loss
+    finally:
+        os.close(directory)
+
+
+class _Series:
+    """One growing series, kept in memory as chunks and written whole at each flush."""
+
+    def __init__(self, units: str, width: tuple = (), dtype="f8", compress: bool = False):
+        self.units, self.width, self.dtype, self.compress = units, tuple(width), dtype, compress
+        self.chunks: list[np.ndarray] = []
 
     @classmethod
-    def reopen(cls, path: str | Path, n_samples: int, n_frames: int) -> "RunFile":
-        """Continue a run file (resume): series are cut back to n_samples, frames to n_frames."""
+    def read(cls, ds, n_keep: int) -> "_Series":
+        series = cls(ds.attrs.get("units", ""), ds.shape[1:], ds.dtype, ds.compression is not None)
+        series.chunks = [ds[:n_keep]]
+        return series
+
+    def append(self, values) -> None:
+        self.chunks.append(np.asarray(values, dtype=self.dtype).reshape(-1, *self.width))
+
+    def write(self, group, name: str) -> None:
+        data = np.concatenate(self.chunks) if self.chunks else np.zeros((0, *self.width), self.dtype)
+        self.chunks = [data]
+        options = dict(compression="gzip", shuffle=True) if self.compress and data.size else {}
+        ds = group.create_dataset(name, data=data, **options)
+        ds.attrs["units"] = self.units
+
+
+class RunFile:
+    """`/probes/time` [s] and `/probes/<name>` (SI units, attribute `units`), root attributes
+    `scene` (resolved scene, JSON), `version`, `particle_count`, `probe_names` (the scene's order,
+    JSON), `steps`, `wall_time_s`, `compile_time_s`, `status`; `/body/<name>/...` and `/frames/<k>`.
+
+    Crash safety: the series are held in memory and every flush writes the whole file anew and
+    renames it over run.h5 (`replace_atomically`), so a run killed at any moment (SIGKILL, power
+    loss, out of memory) leaves a run.h5 that opens and holds every sample up to its last flush.
+    An HDF5 file open for writing could instead be left unreadable. Particle frames, the bulk of
+    the data, are written once each to frames/<k>.h5 the same way and linked from run.h5, so a
+    flush rewrites only the series."""
+
+    BODY_SERIES = {"position": "m", "velocity": "m/s", "acceleration": "m/s^2", "force": "N/m",
+                   "force_pressure": "N/m"}
+
+    def __init__(self, path: str | Path, scene_json: str, particle_count: int, probe_names, units: dict):
+        self.path = Path(path)
+        self.attrs = {"scene": scene_json, "version": __version__, "particle_count": int(particle_count),
+                      "probe_names": json.dumps(list(probe_names)), "steps": 0, "wall_time_s": 0.0,
+                      "compile_time_s": 0.0, "status": "running"}
+        self.probe_names = list(probe_names)
+        self.probes = {"time": _Series("s")}
+        self.probes.update({name: _Series(units.get(name, "")) for name in self.probe_names})
+        self.body_names: list[str] = []
+        self.bodies: dict[str, dict[str, _Series]] = {}
+        self.body_static: dict[str, dict] = {}
+        self.frames: list[str] = []
+        self.flush()
+
+    @classmethod
+    def reopen(cls, path: str | Path, probe_names, n_samples: int, n_frames: int) -> "RunFile":
+        """Continue a run file (resume): series are cut back to n_samples, frames to n_frames.
+        The probe order is the scene's (`probe_names`), never the file's alphabetical listing."""
         self = cls.__new__(cls)
         self.path = Path(path)
-        self.file = h5py.File(self.path, "a")
-        g = self.file["probes"]
-        self.probe_names = [k for k in g if k != "time"]
-        self._datasets = [g["time"]] + [g[k] for k in self.probe_names]
-        for ds in self._datasets:
-            ds.resize((n_samples,))
-        if "body" in self.file:
-            self.body_names = list(self.file["body"])
+        with h5py.File(self.path, "r") as f:
+            stored = sorted(k for k in f["probes"] if k != "time")
+            if stored != sorted(probe_names):
+                raise ValueError(f"{self.path} holds probes {stored}, the scene {sorted(probe_names)}")
+            self.attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+            self.probe_names = list(probe_names)
+            self.probes = {name: _Series.read(f["probes"][name], n_samples) for name in ["time", *self.probe_names]}
+            self.body_names = list(f.get("body", {}))
+            self.bodies, self.body_static = {}, {}
             for name in self.body_names:
-                b = self.file["body"][name]
-                for key in ("time", *self.BODY_SERIES, "face_pressure", "wall_pressure"):
-                    b[key].resize((n_samples, *b[key].shape[1:]))
-        frames = self.file.get("frames")
-        if frames is not None:
-            for key in list(frames):
-                if int(key) >= n_frames:
-                    del frames[key]
-            frames.attrs["count"] = len(frames)
-        self.file.attrs["status"] = "running"
+                g = f["body"][name]
+                self.bodies[name] = {key: _Series.read(g[key], n_samples)
+                                     for key in ("time", *self.BODY_SERIES, "face_pressure", "wall_pressure")}
+                self.body_static[name] = {"data": {k: g[k][()] for k in g if k not in self.bodies[name]},
+                                          "attrs": dict(g.attrs)}
+            self.frames = sorted(f.get("frames", {}))[:n_frames]
+        for stale in (self.path.parent / FRAMES_DIR).glob("*.h5*"):
+            if stale.name.split(".")[0] not in self.frames:
+                stale.unlink()
+        self.attrs["status"] = "running"
         return self
 
     def restore_body_masks(self, monitor) -> None:
         self._body_mask = [monitor.face_body == k for k in range(len(self.body_names))]
         self._bin_mask = [monitor.bin_body == k for k in range(len(self.body_names))]
 
-    def __init__(self, path: str | Path, scene_json: str, particle_count: int, probe_names, units: dict):
-        self.path = Path(path)
-        self.file = h5py.File(self.path, "w")
-        a = self.file.attrs
-        a["scene"] = scene_json
-        a["version"] = __version__
-        a["particle_count"] = int(particle_count)
-        a["steps"] = 0
-        a["wall_time_s"] = 0.0
-        a["compile_time_s"] = 0.0
-        a["status"] = "running"
-        g = self.file.create_group("probes")
-        self.probe_names = list(probe_names)
-        self._datasets = [self._series(g, "time", "s")]
-        self._datasets += [self._series(g, name, units.get(name, "")) for name in self.probe_names]
-
-    @staticmethod
-    def _series(group, name, units):
-        ds = group.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
-        ds.attrs["units"] = units
-        return ds
-
-    BODY_SERIES = {"position": "m", "velocity": "m/s", "acceleration": "m/s^2", "force": "N/m",
-                   "force_pressure": "N/m"}
-
     def add_bodies(self, monitor) -> None:
         """`/body/<name>/{time, position, velocity, acceleration, force, force_pressure}` ((n, 2),
         x and y; force is the fluid force per unit length from the momentum exchange with the
         body's ghosts, force_pressure the integral of the face pressure) and `face_pressure`
         (n, points) with the points' `face_index`, `face_s` (distance from the face's first vertex)
-        and `face_local` (body frame) beside it; `vertices`: the polygon in the body frame."""
+        and `face_local` (body frame) beside it; `wall_pressure` (n, bins) with `wall_face_index`
+        and `wall_s`; `vertices`: the polygon in the body frame."""
         self.body_names = list(monitor.names)
-        grp = self.file.create_group("body")
+        self.restore_body_masks(monitor)
+        scene_bodies = {b["name"]: b for b in json.loads(self.attrs["scene"])["bodies"]}
         for k, name in enumerate(self.body_names):
-            g = grp.create_group(name)
-            self._series(g, "time", "s")
-            for key, units in self.BODY_SERIES.items():
-                ds = g.create_dataset(key, shape=(0, 2), maxshape=(None, 2), dtype="f8", chunks=(1024, 2))
-                ds.attrs["units"] = units
-            mine = monitor.face_body == k
-            npts = int(mine.sum())
-            ds = g.create_dataset("face_pressure", shape=(0, npts), maxshape=(None, npts), dtype="f4",
-                                  chunks=(max(1, min(256, 65536 // max(npts, 1))), npts), compression="gzip")
-            ds.attrs["units"] = "Pa"
-            bins = monitor.bin_body == k
-            nbins = int(bins.sum())
-            ds = g.create_dataset("wall_pressure", shape=(0, nbins), maxshape=(None, nbins), dtype="f4",
-                                  chunks=(max(1, min(256, 65536 // max(nbins, 1))), nbins), compression="gzip")
-            ds.attrs["units"] = "Pa"
+            mine, bins = self._body_mask[k], self._bin_mask[k]
+            series = {"time": _Series("s")}
+            series.update({key: _Series(units, (2,)) for key, units in self.BODY_SERIES.items()})
+            series["face_pressure"] = _Series("Pa", (int(mine.sum()),), "f4", compress=True)
+            series["wall_pressure"] = _Series("Pa", (int(bins.sum()),), "f4", compress=True)
+            self.bodies[name] = series
             local_face = monitor.bin_face[bins] - monitor.bin_face[bins].min()
-            g["wall_face_index"] = local_face
-            g["wall_s"] = monitor.bin_s[bins]
-            g["vertices"] = monitor.model.bodies.vertices[k]
-            g["face_index"] = monitor.face_index[mine]
-            g["face_s"] = monitor.face_s[mine]
-            g["face_local"] = monitor.face_local[mine]
-            g.attrs["mass_per_length"] = float(self._scene_body(name)["mass"])
-        self._body_mask = [monitor.face_body == k for k in range(len(self.body_names))]
-        self._bin_mask = [monitor.bin_body == k for k in range(len(self.body_names))]
-
-    def _scene_body(self, name):
-        return next(b for b in json.loads(self.file.attrs["scene"])["bodies"] if b["name"] == name)
+            self.body_static[name] = {
+                "data": {"wall_face_index": local_face, "wall_s": monitor.bin_s[bins],
+                         "vertices": monitor.model.bodies.vertices[k], "face_index": monitor.face_index[mine],
+                         "face_s": monitor.face_s[mine], "face_local": monitor.face_local[mine]},
+                "attrs": {"mass_per_length": float(scene_bodies[name]["mass"])}}
 
     def append_bodies(self, times, records) -> None:
         if not records:
             return
         for k, name in enumerate(self.body_names):
-            g = self.file["body"][name]
-            n0 = g["time"].shape[0]
-            g["time"].resize((n0 + len(times),))
-            g["time"][n0:] = times
+            series = self.bodies[name]
+            series["time"].append(times)
             for key in self.BODY_SERIES:
-                ds = g[key]
-                ds.resize((n0 + len(times), 2))
-                ds[n0:] = np.array([r[key][k] for r in records])
-            ds = g["face_pressure"]
-            ds.resize((n0 + len(times), ds.shape[1]))
-            ds[n0:] = np.array([r["face_pressure"][self._body_mask[k]] for r in records])
-            ds = g["wall_pressure"]
-            ds.resize((n0 + len(times), ds.shape[1]))
-            ds[n0:] = np.array([r["wall_pressure"][self._bin_mask[k]] for r in records])
+                series[key].append([r[key][k] for r in records])
+            series["face_pressure"].append([r["face_pressure"][self._body_mask[k]] for r in records])
+            series["wall_pressure"].append([r["wall_pressure"][self._bin_mask[k]] for r in records])
 
     def add_frame(self, k: int, time: float, position, velocity, pressure, density) -> None:
-        """`/frames/<k>` (k zero-padded to 6 digits) with `position`, `velocity` (n, 2) [m, m/s],
-        `pressure` [Pa], `density` [kg/m^3], attribute `time` [s]; chunked, gzip-compressed."""
-        frames = self.file.require_group("frames")
-        g = frames.create_group(f"{k:06d}")
-        g.attrs["time"] = float(time)
-        for name, data, units in (("position", position, "m"), ("velocity", velocity, "m/s"),
-                                  ("pressure", pressure, "Pa"), ("density", density, "kg/m^3")):
-            ds = g.create_dataset(name, data=np.asarray(data, dtype=np.float32), chunks=True,
-                                  compression="gzip", compression_opts=4, shuffle=True)
-            ds.attrs["units"] = units
-        frames.attrs["count"] = len(frames)
+        """`/frames/<k>` (k zero-padded to 6 digits): a link to frames/<k>.h5, which holds
+        `position`, `velocity` (n, 2) [m, m/s], `pressure` [Pa], `density` [kg/m^3] and the
+        attribute `time` [s]; gzip-compressed. Written at once; linked from the next flush."""
+        key = f"{k:06d}"
+
+        def write(tmp):
+            with h5py.File(tmp, "w") as g:
+                g.attrs["time"] = float(time)
+                for name, data, units in (("position", position, "m"), ("velocity", velocity, "m/s"),
+                                          ("pressure", pressure, "Pa"), ("density", density, "kg/m^3")):
+                    ds = g.create_dataset(name, data=np.asarray(data, dtype=np.float32), chunks=True,
+                                          compression="gzip", compression_opts=4, shuffle=True)
+                    ds.attrs["units"] = units
+
+        folder = self.path.parent / FRAMES_DIR
+        folder.mkdir(exist_ok=True)
+        replace_atomically(folder / f"{key}.h5", write)
+        self.frames.append(key)
 
     def append_probes(self, times, values) -> None:
         times = np.asarray(times, dtype=np.float64)
         if times.size == 0:
             return
         values = np.asarray(values, dtype=np.float64).reshape(len(times), -1)
-        n0 = self._datasets[0].shape[0]
-        for k, ds in enumerate(self._datasets):
-            ds.resize((n0 + len(times),))
-            ds[n0:] = times if k == 0 else values[:, k - 1]
+        self.probes["time"].append(times)
+        for k, name in enumerate(self.probe_names):
+            self.probes[name].append(values[:, k])
 
     def set_attrs(self, **attrs) -> None:
-        for key, value in attrs.items():
-            self.file.attrs[key] = value
+        self.attrs.update(attrs)
 
     def flush(self) -> None:
-        self.file.flush()
+        replace_atomically(self.path, self._write)
+
+    def _write(self, tmp: Path) -> None:
+        with h5py.File(tmp, "w") as f:
+            f.attrs.update(self.attrs)
+            g = f.create_group("probes")
+            for name, series in self.probes.items():
+                series.write(g, name)
+            for name in self.body_names:
+                g = f.require_group("body").create_group(name)
+                for key, series in self.bodies[name].items():
+                    series.write(g, key)
+                for key, data in self.body_static[name]["data"].items():
+                    g[key] = data
+                g.attrs.update(self.body_static[name]["attrs"])
+            if self.frames:
+                frames = f.create_group("frames")
+                for key in self.frames:
+                    frames[key] = h5py.ExternalLink(f"{FRAMES_DIR}/{key}.h5", "/")
+                frames.attrs["count"] = len(self.frames)
 
     def close(self) -> None:
-        if self.file.id.valid:
-            self.file.close()
+        self.flush()
 
 
 def read_probes(path: str | Path) -> dict:
