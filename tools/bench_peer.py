@@ -10,7 +10,7 @@ reported beside the speed is the surge front against Martin & Moyce (n^2 = 2) as
     python tools/bench_peer.py                                   # warpsph only
     python tools/bench_peer.py --pysph-python /tmp/pysph-venv/bin/python   # and the peer, same run
 (the PySPH venv: `bash ../shared/peers/pysph/run.sh` builds it, see its README)
-Writes tools/results/bench_peer.csv and .md.
+Writes tools/results/bench_peer.csv.
 """
 from __future__ import annotations
 
@@ -104,7 +104,7 @@ def main(argv=None):
                 # like-for-like figure is the wall time of the same case (same dx, same t_end)
                 r["pysph_wall_over_warpsph_wall"] = round(same[0]["wall_s"] / r["wall_s"], 3)
                 r["particle_steps_ratio_vs_pysph"] = round(r["particle_steps_per_s"] / same[0]["particle_steps_per_s"], 3)
-    write_table(rows, RESULTS / "bench_peer")
+    write_table(rows, RESULTS / "bench_peer", markdown=False)
     return 0
 
 

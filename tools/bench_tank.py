@@ -7,7 +7,7 @@ sqrt(H/g) against the model's own EOS hydrostatic pressure, the worst oscillatio
 
     python tools/bench_tank.py                    # the default matrix at 40 /m
     python tools/bench_tank.py --resolution 20 --resolution 40 --t-end 1.0
-Writes tools/results/bench_tank.csv and .md (or --out DIR).
+Writes tools/results/bench_tank.csv (or --out DIR).
 """
 from __future__ import annotations
 
@@ -81,7 +81,7 @@ def main(argv=None):
                    "particles_outside": outside}
             rows.append(row)
             print(" | ".join(f"{k}={v}" for k, v in row.items()), flush=True)
-    write_table(rows, args.out / "bench_tank")
+    write_table(rows, args.out / "bench_tank", markdown=False)
     return 0
 
 

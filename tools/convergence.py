@@ -2,13 +2,19 @@
 
     python tools/convergence.py dambreak --resolution 20 --resolution 40 --resolution 80
     python tools/convergence.py wedge15 wedge25 --resolution 50 --resolution 100 --resolution 150
-    python tools/convergence.py dambreak --resolution 20 --set numerics.smoothing=wendland --set numerics.h_over_dx=2
+    python tools/convergence.py dambreak --resolution 20 --set numerics.smoothing=wendland --set numerics.h_over_dx=2 \
+        --variant wendland_h2
     python tools/convergence.py dambreak_square --resolution 20/a --resolution 40/a --resolution 80/a
+    python tools/convergence.py wedge25 --resolution 100 --set fluid.sound_speed=60 --variant c60
 
 A resolution is particles per metre or an expression of the scene's parameters (80/a: 80 per a).
 
-Each run's files stay in --work (default tools/results/runs/<scene>_r<res>); the table goes to
-tools/results/convergence_<scenes>.csv and .md. A run already complete in --work is re-used.
+Each scene's rows go into its study table, tools/results/<scene>.csv (--study NAME: NAME.csv for
+every scene), under the name --variant (default: the --tag without its leading underscore, or
+"default"): a row replaces the row of the same variant, scene and resolution, and the table's
+other rows stay. Each run's files stay in --work (default tools/results/runs/<scene><tag>_r<res>;
+without --tag a variant other than "default" is the tag, so its runs do not re-use the default's).
+A run already complete in --work is re-used.
 """
 from __future__ import annotations
 
@@ -17,7 +23,7 @@ import json
 import sys
 from pathlib import Path
 
-from tables import write_table
+from tables import update_table
 from warpsph.config import load_scene_file
 from warpsph.io.hdf5 import read_probes
 from warpsph.runner import run
@@ -100,8 +106,14 @@ def main(argv=None):
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--t-end", type=float)
     ap.add_argument("--work", type=Path, default=RESULTS / "runs")
-    ap.add_argument("--tag", default="")
+    ap.add_argument("--tag", default=None, help="suffix of the run directories, e.g. _c60")
+    ap.add_argument("--variant", help="the rows' name in the study table [default: the tag without its "
+                                      "leading underscore, or 'default']")
+    ap.add_argument("--study", help="table tools/results/STUDY.csv for all scenes [default: one per scene]")
     args = ap.parse_args(argv)
+    variant = args.variant or (args.tag or "").lstrip("_") or "default"
+    if args.tag is None:
+        args.tag = "" if variant == "default" else f"_{variant}"
     rows = []
     for name in args.scenes:
         for res in args.resolution:
@@ -111,8 +123,8 @@ def main(argv=None):
             run_unless_complete(scene, out)
             metrics, _rows = validate_run(name, out, plots=True)
             r = metrics["run"]
-            row = {"scene": name, "resolution": _number_or_text(res), "smoothing": scene.numerics.smoothing,
-                   "integrator": scene.numerics.integrator, "particles": r["particle_count"], "steps": r["steps"],
+            row = {"variant": variant, "scene": name, "resolution": _number_or_text(res),
+                   "smoothing": scene.numerics.smoothing, "integrator": scene.numerics.integrator, "particles": r["particle_count"], "steps": r["steps"],
                    "wall_s": round(float(r["wall_time_s"]), 1),
                    "particle_steps_per_s": round(r["particle_count"] * r["steps"] / r["wall_time_s"]),
                    "threads": scene.numerics.cpu_threads,
@@ -120,7 +132,9 @@ def main(argv=None):
             row.update({k: (round(v, 4) if isinstance(v, float) else v) for k, v in headline(name, metrics).items()})
             rows.append(row)
             print(json.dumps(row), flush=True)
-    write_table(rows, RESULTS / f"convergence_{'_'.join(args.scenes)}{args.tag}")
+    for study in dict.fromkeys(args.study or r["scene"] for r in rows):
+        update_table([r for r in rows if (args.study or r["scene"]) == study], RESULTS / f"{study}.csv",
+                     key=("variant", "scene", "resolution"))
     return 0
 
 

@@ -14,9 +14,10 @@ the table gives, beside wall time and speed:
 * the mean P* of the nominal sensor over t* = 2.6-3.0, just after the first impact.
 
 Buchner (2002) gives P* = 0.54 over the plateau at 0.2667 H and the delta-SPH runs of Marrone et
-al. (2011) 0.556 at H/dx = 40; both are printed in the last row for comparison. The table goes to
-tools/results/dambreak_wall_profile_r<res>.csv and .md; each run's files stay in --work, and a
-completed run found there is re-used.
+al. (2011) 0.556 at H/dx = 40; both are printed in the last rows for comparison. The rows go into
+the study table tools/results/dambreak_wall_profile.csv: a row replaces the row of the same variant
+and resolution, and the table's other rows stay. Each run's files stay in --work, and a completed
+run found there is re-used.
 """
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from convergence import run_unless_complete
-from tables import write_table
+from tables import update_table
 from warpsph.config import read_scene_data, scene_from_dict
 from warpsph.io.hdf5 import read_probes
 from warpsph.scenes import scene_path
@@ -120,7 +121,7 @@ def main(argv=None):
         rows.append({"variant": f"delta-SPH {label} (Marrone 2011)",
                      "plateau_P*_sensor_centred": round(time_average(t, p, *PLATEAU), 3),
                      "P*_sensor_centred_t*2.6-3": round(time_average(t, p, *AFTER_IMPACT), 3)})
-    write_table(rows, RESULTS / f"dambreak_wall_profile_r{args.resolution:g}")
+    update_table(rows, RESULTS / "dambreak_wall_profile.csv", key=("variant", "resolution_per_H"))
     return 0
 
 

@@ -11,8 +11,7 @@ at the same dx (33.3 per H) with point probes on the wall at the same heights
 (tools/dambreak_wall_profile.py). The table gives, per code, the plateau P* (t* = 3-5.5) at each
 height (PySPH's also where its example samples it, x = 5.366 H, inside its wall particles), the
 water height 0.82 H from the wall as the bore arrives (t* = 2.2, 2.4, 2.6) and wall
-time, with Buchner (2002) and Zhou et al. (1999) beside them. Writes tools/results/peer_marin.csv
-and .md.
+time, with Buchner (2002) and Zhou et al. (1999) beside them. Writes tools/results/peer_marin.csv.
 """
 from __future__ import annotations
 
@@ -95,7 +94,7 @@ def main(argv=None):
     ref = reference_row()
     rows.append({"code": ref["variant"], "plateau_P*_y0.2667H": ref["plateau_P*_sensor_centred"],
                  **{k: v for k, v in ref.items() if k.startswith("h/H")}})
-    write_table(rows, RESULTS / "peer_marin")
+    write_table(rows, RESULTS / "peer_marin", markdown=False)
     return 0
 
 

@@ -1,20 +1,59 @@
-"""Writes a benchmark or study table as CSV and Markdown side by side."""
+"""Writes the tables of the benchmarks and studies in tools/ (docs/report.md is rendered from them)."""
 from __future__ import annotations
 
 import csv
 from pathlib import Path
 
 
-def write_table(rows: list[dict], stem: Path) -> None:
-    """stem.csv and stem.md from a list of dict rows (columns: union of keys, in first-seen order)."""
+def write_table(rows: list[dict], stem: Path, markdown: bool = True) -> None:
+    """stem.csv (and stem.md unless markdown=False) from a list of dict rows (columns: union of keys,
+    in first-seen order)."""
     stem.parent.mkdir(parents=True, exist_ok=True)
     keys = list(dict.fromkeys(k for r in rows for k in r))
     with open(f"{stem}.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
-    with open(f"{stem}.md", "w") as fh:
-        fh.write("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n")
-        for r in rows:
-            fh.write("| " + " | ".join(str(r.get(k, "")) for k in keys) + " |\n")
-    print(f"wrote {stem}.csv and {stem}.md")
+    if markdown:
+        with open(f"{stem}.md", "w") as fh:
+            fh.write("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n")
+            for r in rows:
+                fh.write("| " + " | ".join(str(r.get(k, "")) for k in keys) + " |\n")
+    print(f"wrote {stem}.csv" + (f" and {stem}.md" if markdown else ""))
+
+
+def _cell(value) -> str:
+    return "" if value is None else str(value)
+
+
+def update_table(rows: list[dict], path: Path, key: tuple[str, ...]) -> None:
+    """Puts rows into the CSV table at path (one table per study, its variants as rows).
+
+    A row replaces the table's rows that agree with it on every column of `key` (e.g. variant,
+    scene, resolution), in the place of the first of them; the other rows are appended. The
+    table's other rows are kept as they are. Columns: the table's, then new ones in first-seen
+    order; a column that a row lacks stays empty. The table is created if it does not exist."""
+    path = Path(path)
+    table: list[dict] = []
+    columns: list[str] = []
+    if path.exists():
+        with open(path, newline="") as fh:
+            reader = csv.DictReader(fh)
+            columns = list(reader.fieldnames or [])
+            table = list(reader)
+    for row in rows:
+        new = {k: _cell(v) for k, v in row.items()}
+        columns += [k for k in new if k not in columns]
+        ident = tuple(new.get(k, "") for k in key)
+        hits = [i for i, old in enumerate(table) if tuple(old.get(k, "") for k in key) == ident]
+        if hits:
+            table[hits[0]] = new
+            table = [r for i, r in enumerate(table) if i not in hits[1:]]
+        else:
+            table.append(new)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=columns)
+        w.writeheader()
+        w.writerows({k: r.get(k, "") for k in columns} for r in table)
+    print(f"updated {path} ({len(rows)} rows of {len(table)})")

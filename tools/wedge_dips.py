@@ -11,7 +11,7 @@ DIP_FRACTION below their largest values so far. The
 table gives its time after impact and the apex depth below the undisturbed surface then, in mm
 and in particle spacings dx, beside the apex depth at theory's peak time: a run whose first dip
 comes before theory's peak has its peak time decided by the dip. Written to
-tools/results/wedge_dips.csv and .md (with --run: wedge_dips_selected.*, unless --out says).
+tools/results/wedge_dips.csv (with --run: wedge_dips_selected.csv, unless --out says).
 """
 from __future__ import annotations
 
@@ -98,7 +98,7 @@ def main(argv=None):
         return 1
     for row in rows:
         print(json.dumps(row))
-    write_table(rows, out)
+    write_table(rows, out, markdown=False)
     return 0
 
 

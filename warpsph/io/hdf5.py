@@ -1,4 +1,4 @@
-"""run.h5: the output contract (README "Output files"), appended as the run goes."""
+"""run.h5: the output contract (README "Output files"), written anew at every flush."""
 from __future__ import annotations
 
 import json
