@@ -19,7 +19,10 @@ The sum runs over fluid and ghost neighbours. The kernel is specialised at compi
 smoothing function, on whether the scene has viscosity (alpha or beta > 0), density diffusion
 (delta > 0) and bodies, so a scene pays only for the terms it uses. With bodies, the force each
 fluid particle exchanges with a body's ghosts is also binned along the faces (bins of one dx):
-that is the wall pressure consistent with the body force.
+that is the wall pressure consistent with the body force. Those two sums go into row `slot` of
+their arrays, one row per CPU thread: Warp's CPU atomics are atomic within a launch, not across
+the threads that run slices of the fluid at once, so each thread owns a row and the rows are
+summed after the launch (`reduce.sum_rows`).
 """
 import functools
 
@@ -48,10 +51,11 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         drho_dt: wp.array(dtype=float),
         accel: wp.array(dtype=wp.vec2),
         mu_max: wp.array(dtype=float),
-        body_force: wp.array(dtype=wp.vec2),
+        body_force: wp.array2d(dtype=wp.vec2),
         faces: BodyFaces,
         body_pos: wp.array(dtype=wp.vec2),
-        wall_force: wp.array(dtype=wp.vec2),
+        wall_force: wp.array2d(dtype=wp.vec2),
+        slot: int,
         first: int,
     ):
         a = wp.tid() + first  # launches may cover a slice of the fluid (one per CPU thread)
@@ -99,12 +103,12 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                         # Newton's third law: the body gets the opposite of what its ghost gives a,
                         # transmitted where the pair's midpoint projects onto the ghost's face
                         f_ab = nb.m[a] * acc_ab
-                        wp.atomic_sub(body_force, k, f_ab)
+                        wp.atomic_sub(body_force, slot, k, f_ab)
                         f = nb.face[b]
                         mid = 0.5 * planar(xa + nb.x[b])
                         s = wp.dot(mid - (body_pos[k] + faces.p0[f]), faces.tangent[f])
                         i = wp.clamp(int(wp.floor(s / faces.bin_width)), 0, faces.bin_count[f] - 1)
-                        wp.atomic_sub(wall_force, faces.bin_first[f] + i, f_ab)
+                        wp.atomic_sub(wall_force, slot, faces.bin_first[f] + i, f_ab)
         if wp.static(diffusion):
             drho += 2.0 * delta * h * eos.c0 * diffusion_sum
         drho_dt[a] = drho

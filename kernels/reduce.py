@@ -1,4 +1,5 @@
-"""Reductions: the adaptive time step and the health check of the fluid state."""
+"""Reductions: the adaptive time step, the health check of the fluid state, and the per-thread
+partial sums of a sliced launch."""
 import warp as wp
 
 from .eos import TaitEOS, tait_sound_speed
@@ -46,3 +47,13 @@ def health_check(
         wp.atomic_add(counts, 1, 1)
     if ri < rho_lo or ri > rho_hi:
         wp.atomic_add(counts, 2, 1)
+
+
+@wp.kernel
+def sum_rows(parts: wp.array2d(dtype=wp.vec2), total: wp.array(dtype=wp.vec2)):
+    """total[j] = sum_i parts[i, j]: the rows are the partial sums of the CPU threads' slices."""
+    j = wp.tid()
+    acc = wp.vec2(0.0, 0.0)
+    for i in range(parts.shape[0]):
+        acc += parts[i, j]
+    total[j] = acc

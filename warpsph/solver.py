@@ -81,6 +81,15 @@ class Solver:
         self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)
         self.mu_max = wp.zeros(n, dtype=float, device=dev)
         self.body_force = wp.zeros(max(self.n_bodies, 1), dtype=wp.vec2, device=dev)
+        # Warp's CPU launches run on one thread and release the GIL, so the neighbour passes are split
+        # over threads in disjoint particle ranges. Every particle writes only its own rates; the
+        # body and face-bin force sums, which all particles add to, get one row per thread
+        # (kernels/rates.py) and are reduced after the launch.
+        threads = model.scene.numerics.cpu_threads if wp.get_device(dev).is_cpu else 1
+        self.slices = _slices(n, threads)
+        self.pool = ThreadPoolExecutor(len(self.slices)) if len(self.slices) > 1 else None
+        self.body_force_rows = wp.zeros((len(self.slices), self.body_force.shape[0]), dtype=wp.vec2, device=dev)
+        self.wall_force_rows = wp.zeros((len(self.slices), self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
         self.rho_scratch = wp.zeros(n, dtype=float, device=dev)
         self.used_shepard = wp.zeros(n, dtype=int, device=dev)
@@ -93,12 +102,6 @@ class Solver:
         self._last_build = (None, None, None, None)
         self._reuse_next_build = False
         self.neighbour_builds = 0
-        # Warp's CPU launches run on one thread and release the GIL, so the neighbour pass is split
-        # over threads in disjoint particle ranges (every particle writes only its own rates; the
-        # same for the MLS re-initialisation).
-        threads = model.scene.numerics.cpu_threads if wp.get_device(dev).is_cpu else 1
-        self.slices = _slices(n, threads)
-        self.pool = ThreadPoolExecutor(len(self.slices)) if len(self.slices) > 1 else None
 
     # -- neighbour set --------------------------------------------------------------------------
     def _ghost_estimate(self) -> int:
@@ -192,12 +195,15 @@ class Solver:
         num = m.scene.numerics
         self.build_neighbours(x, v, rho, body)
         if self.has_bodies:
-            self.body_force.zero_()
-            self.wall_force.zero_()
+            self.body_force_rows.zero_()
+            self.wall_force_rows.zero_()
         inputs = [self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
-                  self.drho_dt, self.accel, self.mu_max, self.body_force, self.body_faces,
-                  body.pos if body is not None else self.no_body_pos, self.wall_force]
-        self._launch_sliced(self.rates_kernel, inputs)
+                  self.drho_dt, self.accel, self.mu_max, self.body_force_rows, self.body_faces,
+                  body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
+        self._launch_sliced(self.rates_kernel, inputs, slot=True)
+        if self.has_bodies:
+            for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
+                wp.launch(reduce.sum_rows, dim=total.shape[0], inputs=[rows, total], device=m.device)
         if self.nu > 0.0:
             self._launch_sliced(self.laminar_kernel, [self.nb, m.h, m.radius, num.eps, self.nu, self.plane_point,
                                                       self.plane_normal, self.plane_no_slip, self.accel])
@@ -206,13 +212,19 @@ class Solver:
                       inputs=[self.body_motion, self.body_mass, self.body_force, m.gravity, wp.vec2(*m.force_factor),
                               self.body_force_total, self.body_accel], device=m.device)
 
-    def _launch_sliced(self, kernel, inputs) -> None:
+    def _launch_sliced(self, kernel, inputs, slot: bool = False) -> None:
+        """One launch per slice of the fluid, on the thread pool; a kernel with `slot` also gets
+        the slice's index, the row of its partial sums."""
         dev = self.model.device
+
+        def args(index: int, first: int) -> list:
+            return [*inputs, index, first] if slot else [*inputs, first]
+
         if self.pool is None:
-            wp.launch(kernel, dim=self.n_fluid, inputs=[*inputs, 0], device=dev)
+            wp.launch(kernel, dim=self.n_fluid, inputs=args(0, 0), device=dev)
             return
-        futures = [self.pool.submit(wp.launch, kernel, dim=count, inputs=[*inputs, first], device=dev)
-                   for first, count in self.slices]
+        futures = [self.pool.submit(wp.launch, kernel, dim=count, inputs=args(i, first), device=dev)
+                   for i, (first, count) in enumerate(self.slices)]
         for f in futures:
             f.result()
 

@@ -24,10 +24,10 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     drho = wp.zeros(n, dtype=float)
     acc = wp.zeros(n, dtype=wp.vec2)
     mu = wp.zeros(n, dtype=float)
-    bf = wp.zeros(1, dtype=wp.vec2)
+    bf = wp.zeros((1, 1), dtype=wp.vec2)
     wp.launch(continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0), dim=n,
               inputs=[nb, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), drho, acc, mu, bf,
-                      empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros(1, dtype=wp.vec2), 0])
+                      empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((1, 1), dtype=wp.vec2), 0, 0])
     return drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
 
 

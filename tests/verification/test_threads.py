@@ -1,0 +1,91 @@
+"""The CPU thread count changes nothing but round-off: the fluid threads share no writes, and the
+sums every particle adds to (the body force, the face-bin wall pressure) have one row per thread.
+
+Warp's CPU atomic_add is a plain read-modify-write, atomic within a launch but not across the
+Python threads that run slices of the fluid at once: when both slices held particles next to the
+body, updates were lost and the body force depended on the thread count and on timing."""
+import numpy as np
+import pytest
+import warp as wp
+
+from sph_fixtures import tank_dict
+from warpsph import runner
+from warpsph.config import load_scene_file, scene_from_dict
+from warpsph.io.hdf5 import read_probes
+from warpsph.kernels import reduce
+from warpsph.scenes import scene_path
+from warpsph.simulation import Simulation
+
+# Shallow water under a constant-speed wedge: the fluid is ordered row by row from the floor, so
+# with 2 or 3 threads the slice boundaries lie among the particles that touch the wedge.
+SHALLOW_WEDGE = ["numerics.resolution=60", "parameters.depth=0.1", "parameters.after_impact=0.03",
+                 "tank.length=0.6", "fluid.width=0.6",
+                 "run.frame_rate=0"]
+
+
+def _body_series(tmp_path, threads):
+    scene = load_scene_file(scene_path("wedge15_cv"), [*SHALLOW_WEDGE, f"numerics.cpu_threads={threads}"])
+    out = tmp_path / f"t{threads}"
+    runner.run(scene, out, progress=False, usd=False)
+    return read_probes(out / "run.h5")["bodies"]["wedge"]
+
+
+@wp.kernel
+def _add_ones(rows: wp.array2d(dtype=wp.vec2), column: wp.array(dtype=int), slot: int, first: int):
+    i = wp.tid()
+    for k in range(20000):  # back-to-back read-modify-writes of one sum: the worst contention
+        wp.atomic_add(rows, slot, column[(i + k) % 7], wp.vec2(1.0, 1.0))  # (an index the compiler cannot fold)
+
+
+def test_sliced_sums_are_exact_under_contention():
+    """The mechanism the rates kernel relies on: a row per slice, summed after the launch. A
+    shared row loses a large part of these updates when the two slices overlap in time."""
+    sim = _immersed_block(2)
+    solver = sim.solver
+    rows = wp.zeros((len(solver.slices), 1), dtype=wp.vec2, device="cpu")
+    total = wp.zeros(1, dtype=wp.vec2, device="cpu")
+    column = wp.zeros(7, dtype=int, device="cpu")
+    for _ in range(5):
+        rows.zero_()
+        solver._launch_sliced(_add_ones, [rows, column], slot=True)
+        wp.launch(reduce.sum_rows, dim=1, inputs=[rows, total], device="cpu")
+        assert total.numpy()[0, 0] == 20000.0 * solver.n_fluid  # exact in float32 (< 2^24)
+
+
+def _immersed_block(threads):
+    """A fixed square body in the middle of a small tank: nearly every particle lies within the
+    kernel support of a face, so the threads add to the same body-force sum all the time."""
+    d = tank_dict(tank__length=0.3, tank__height=0.3, fluid__width=0.3, fluid__depth=0.3,
+                  numerics__resolution=60.0, numerics__cpu_threads=threads)
+    d["bodies"] = [{"name": "block", "shape": "polygon", "motion": "fixed", "carve": True,
+                    "vertices": [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]],
+                    "position": [0.15, 0.15]}]
+    return Simulation(scene_from_dict(d), "cpu")
+
+
+def test_sums_over_threads_lose_no_update_under_contention():
+    one, many = _immersed_block(1), _immersed_block(2)
+    assert len(many.solver.slices) == 2
+    st = many.state
+    rng = np.random.default_rng(3)
+    rho = st.rho.numpy() * (1.0 + 0.01 * rng.standard_normal(st.rho.shape)).astype(np.float32)
+    for sim in (one, many):  # a pressure field with structure, so every face bin gets a force
+        sim.state.rho.assign(rho)
+    one.solver.eval_rates(one.state.x, one.state.v, one.state.rho, one.state.body)
+    force, wall = one.solver.body_force.numpy().copy(), one.solver.wall_force.numpy().copy()
+    assert np.abs(force).max() > 1.0 and np.count_nonzero(np.abs(wall).sum(axis=1)) > 20
+    for _ in range(30):  # lost updates need two threads in the same read-modify-write: repeat
+        many.solver.eval_rates(st.x, st.v, st.rho, st.body)
+        np.testing.assert_allclose(many.solver.body_force.numpy(), force, rtol=0, atol=1e-5 * np.abs(force).max())
+        np.testing.assert_allclose(many.solver.wall_force.numpy(), wall, rtol=0, atol=1e-5 * np.abs(wall).max())
+
+
+def test_body_force_and_wall_pressure_do_not_depend_on_the_thread_count(tmp_path):
+    one, many = _body_series(tmp_path, 1), _body_series(tmp_path, 2)
+    np.testing.assert_array_equal(many["time"], one["time"])  # prescribed motion: same steps
+    force = one["force"][:, 1]
+    assert force.max() > 50.0  # N/m: the wedge is wet, the comparison means something
+    # float32 sums in another order: round-off of the per-particle terms, not lost updates
+    assert np.max(np.abs(many["force"][:, 1] - force)) <= 1e-5 * np.max(np.abs(force))
+    wall = one["wall_pressure"]
+    assert np.max(np.abs(many["wall_pressure"] - wall)) <= 1e-5 * np.max(np.abs(wall))
