@@ -2,8 +2,11 @@
 sums every particle adds to (the body force, the face-bin wall pressure) have one row per thread.
 
 Warp's CPU atomic_add is a plain read-modify-write, atomic within a launch but not across the
-Python threads that run slices of the fluid at once: when both slices held particles next to the
-body, updates were lost and the body force depended on the thread count and on timing."""
+Python threads that run slices of the fluid at once. When both slices hold particles next to the
+body, an update can be lost and the body force then depends on timing. In the rates kernel the
+colliding read-modify-writes are rare (none seen in 100 evaluations of the immersed block below at
+288 and 1 800 particles on cad36aa); the synthetic kernel below, all contention, loses 30-50 % of
+them through a shared row."""
 import numpy as np
 import pytest
 import warp as wp
