@@ -106,19 +106,47 @@ class FrameWriter:
         self.k = 0
         f = scene.fluid
         self.b = tait_b(f.density, f.sound_speed, f.gamma)
-        self.usd = None
-        if usd:
-            from .io.usd import UsdRunWriter
+        self.out_dir = out_dir
+        self.usd = self._new_usd() if usd else None
 
-            lo, hi = scene.run.pressure_range
-            if hi <= lo:
-                lo, hi = 0.0, 1.5 * f.density * scene.numerics.gravity * f.depth
-            self.usd = UsdRunWriter(out_dir / "run.usdc", fps=scene.run.frame_rate, particle_diameter=sim.model.dx,
-                                    pressure_range=(lo, hi))
-            self.usd.add_walls(sim.model.wall_segments, thickness=sim.model.dx)
-            if sim.model.bodies is not None:
-                for name, verts in zip(sim.model.bodies.names, sim.model.bodies.vertices):
-                    self.usd.add_body(name, verts)
+    def _new_usd(self):
+        from .io.usd import UsdRunWriter
+
+        sim, scene, f = self.sim, self.sim.scene, self.sim.scene.fluid
+        lo, hi = scene.run.pressure_range
+        if hi <= lo:
+            lo, hi = 0.0, 1.5 * f.density * scene.numerics.gravity * f.depth
+        usd = UsdRunWriter(self.out_dir / "run.usdc", fps=scene.run.frame_rate, particle_diameter=sim.model.dx,
+                           pressure_range=(lo, hi))
+        usd.add_walls(sim.model.wall_segments, thickness=sim.model.dx)
+        if sim.model.bodies is not None:
+            for name, verts in zip(sim.model.bodies.names, sim.model.bodies.vertices):
+                usd.add_body(name, verts)
+        return usd
+
+    def resume_usd(self, n_frames: int) -> None:
+        """Continue run.usdc at frame n_frames. A kill in the middle of its save can leave it
+        unreadable; it is a view of the HDF5 frames, so it is then rebuilt from them."""
+        from .io.usd import UsdRunWriter
+
+        path = self.out_dir / "run.usdc"
+        try:
+            self.usd = UsdRunWriter.reopen(path, keep_frames=n_frames)
+            return
+        except RuntimeError:  # pxr.Tf.ErrorException: a truncated or corrupt crate file
+            path.unlink()
+        self.usd = self._new_usd()
+        for k in range(n_frames):
+            frame = self.h5.read_frame(k)
+            self.usd.write_frame(k, frame["time"], frame["position"], frame["velocity"], frame["pressure"],
+                                 frame["density"], bodies=self._body_poses(frame.get("body_position")))
+        self.usd.save()
+
+    def _body_poses(self, positions):
+        if positions is None:
+            return None
+        return {name: ((float(positions[i, 0]), float(positions[i, 1])), 0.0)
+                for i, name in enumerate(self.sim.model.bodies.names)}
 
     def due(self, t: float) -> bool:
         return t >= self.next_time - 1e-12
@@ -127,14 +155,10 @@ class FrameWriter:
         st, f = self.sim.state, self.sim.scene.fluid
         x, v, rho = st.x.numpy().copy(), st.v.numpy().copy(), st.rho.numpy().copy()
         p = tait_pressure_np(rho, f.density, self.b, f.gamma)
-        self.h5.add_frame(self.k, st.time, x, v, p, rho)
+        body_position = st.body.pos.numpy().copy() if st.body is not None else None
+        self.h5.add_frame(self.k, st.time, x, v, p, rho, body_position)
         if self.usd is not None:
-            bodies = None
-            if st.body is not None:
-                pos = st.body.pos.numpy()
-                bodies = {name: ((float(pos[i, 0]), float(pos[i, 1])), 0.0)
-                          for i, name in enumerate(self.sim.model.bodies.names)}
-            self.usd.write_frame(self.k, st.time, x, v, p, rho, bodies=bodies)
+            self.usd.write_frame(self.k, st.time, x, v, p, rho, bodies=self._body_poses(body_position))
             self.usd.save()
         self.k += 1
         self.next_time = self.k * self.frame_dt
@@ -259,9 +283,7 @@ def resume(out_dir: str | Path, device: str = "cpu", progress: bool = True) -> R
         frames.k = extra["n_frames"]
         frames.next_time = frames.k * frames.frame_dt
         if (out_dir / "run.usdc").exists():
-            from .io.usd import UsdRunWriter
-
-            frames.usd = UsdRunWriter.reopen(out_dir / "run.usdc", keep_frames=frames.k)
+            frames.resume_usd(frames.k)
     outputs = _Outputs(sim, out_dir, h5, csv, frames, n_samples=extra["n_samples"])
     return _loop(sim, outputs, progress, compile_time, next_flush=extra["next_flush"],
                  wall_before=extra["wall_time_s"], outside=extra["outside"])

@@ -104,9 +104,10 @@ def _samples(path):
         return 0
 
 
-@pytest.mark.parametrize("kill_at", [0.3, 0.7])
-def test_killed_run_keeps_its_files_and_resumes_to_the_uninterrupted_series(tmp_path, kill_at):
-    """SIGKILL cannot be handled: what is on disk when it lands must be a valid run."""
+@pytest.mark.parametrize("kill_at,usd_torn", [(0.3, False), (0.7, True)])
+def test_killed_run_keeps_its_files_and_resumes_to_the_uninterrupted_series(tmp_path, kill_at, usd_torn):
+    """SIGKILL cannot be handled: what is on disk when it lands must be a valid run. run.usdc is
+    saved in place, so a kill inside its save could tear it (usd_torn): resume rebuilds it."""
     scene = load_scene_file(scene_path("tank"), TANK)
     runner.run(scene, tmp_path / "full", progress=False)
     full = _series(tmp_path / "full" / "run.h5")
@@ -130,6 +131,8 @@ def test_killed_run_keeps_its_files_and_resumes_to_the_uninterrupted_series(tmp_
         np.testing.assert_array_equal(values, full[0][name][:n])
     for k, position in frames.items():
         np.testing.assert_array_equal(position, full[2][k])
+    if usd_torn:
+        os.truncate(cut / "run.usdc", (cut / "run.usdc").stat().st_size // 2)
     cmd, kw = _warpsph("resume", str(cut), "--quiet", cwd=tmp_path)
     done = subprocess.run(cmd, **kw, timeout=300)
     assert done.returncode == 0, done.stderr
@@ -139,6 +142,11 @@ def test_killed_run_keeps_its_files_and_resumes_to_the_uninterrupted_series(tmp_
         np.testing.assert_array_equal(probes[name], full[0][name])
     for k in frames:
         np.testing.assert_array_equal(frames[k], full[2][k])
+    stages = [Usd.Stage.Open(str(d / "run.usdc")) for d in (tmp_path / "full", cut)]
+    points = [UsdGeom.Points(stage.GetPrimAtPath("/World/Fluid")).GetPointsAttr() for stage in stages]
+    assert points[1].GetTimeSamples() == points[0].GetTimeSamples() == list(range(len(frames)))
+    for code in points[0].GetTimeSamples():
+        np.testing.assert_array_equal(np.array(points[1].Get(code)), np.array(points[0].Get(code)))
 
 
 KILLED_MID_FLUSH = textwrap.dedent("""

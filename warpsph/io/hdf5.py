@@ -150,17 +150,21 @@ class RunFile:
             series["face_pressure"].append([r["face_pressure"][self._body_mask[k]] for r in records])
             series["wall_pressure"].append([r["wall_pressure"][self._bin_mask[k]] for r in records])
 
-    def add_frame(self, k: int, time: float, position, velocity, pressure, density) -> None:
+    def add_frame(self, k: int, time: float, position, velocity, pressure, density, body_position=None) -> None:
         """`/frames/<k>` (k zero-padded to 6 digits): a link to frames/<k>.h5, which holds
-        `position`, `velocity` (n, 2) [m, m/s], `pressure` [Pa], `density` [kg/m^3] and the
-        attribute `time` [s]; gzip-compressed. Written at once; linked from the next flush."""
+        `position`, `velocity` (n, 2) [m, m/s], `pressure` [Pa], `density` [kg/m^3], with bodies
+        `body_position` (bodies, 2) [m] in the order of /body, and the attribute `time` [s];
+        gzip-compressed. Written at once; linked from the next flush."""
         key = f"{k:06d}"
+        fields = [("position", position, "m"), ("velocity", velocity, "m/s"), ("pressure", pressure, "Pa"),
+                  ("density", density, "kg/m^3")]
+        if body_position is not None:
+            fields.append(("body_position", body_position, "m"))
 
         def write(tmp):
             with h5py.File(tmp, "w") as g:
                 g.attrs["time"] = float(time)
-                for name, data, units in (("position", position, "m"), ("velocity", velocity, "m/s"),
-                                          ("pressure", pressure, "Pa"), ("density", density, "kg/m^3")):
+                for name, data, units in fields:
                     ds = g.create_dataset(name, data=np.asarray(data, dtype=np.float32), chunks=True,
                                           compression="gzip", compression_opts=4, shuffle=True)
                     ds.attrs["units"] = units
@@ -169,6 +173,11 @@ class RunFile:
         folder.mkdir(exist_ok=True)
         replace_atomically(folder / f"{key}.h5", write)
         self.frames.append(key)
+
+    def read_frame(self, k: int) -> dict:
+        """The arrays of frame k as written, and its `time`."""
+        with h5py.File(self.path.parent / FRAMES_DIR / f"{self.frames[k]}.h5", "r") as g:
+            return {"time": float(g.attrs["time"]), **{name: g[name][()] for name in g}}
 
     def append_probes(self, times, values) -> None:
         times = np.asarray(times, dtype=np.float64)

@@ -12,6 +12,8 @@ from .hdf5 import FRAMES_DIR
 
 MANIFEST = ".warpsph-files"
 RUN_FILES = ("run.h5", "probes.csv", "scene.json", "checkpoint.h5", "run.usdc", "metrics.json", MANIFEST)
+# what an interrupted write can leave: replace_atomically's temporaries, the USD compaction copy
+TEMPORARIES = (*(f"{name}.tmp" for name in RUN_FILES), ".run.compacting.usdc")
 _FRAME_FILE = re.compile(r"\d{6}\.h5(\.tmp)?")
 
 
@@ -37,7 +39,7 @@ def remove_run_files(out_dir: Path) -> list[Path]:
     out_dir = Path(out_dir)
     manifest = out_dir / MANIFEST
     recorded = manifest.read_text().splitlines() if manifest.is_file() else []
-    names = {*RUN_FILES, *(f"{n}.tmp" for n in RUN_FILES), *recorded}
+    names = {*RUN_FILES, *TEMPORARIES, *recorded}
     removed = [out_dir / n for n in sorted(names) if "/" not in n and (out_dir / n).is_file()]
     frames = out_dir / FRAMES_DIR
     if frames.is_dir():
