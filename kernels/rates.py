@@ -29,13 +29,13 @@ import functools
 import warp as wp
 
 from .bodies import BodyFaces
-from .eos import TaitEOS, tait_sound_speed
+from .eos import TaitEOS
 from .neighbours import NeighbourSet, planar
 
 
 @functools.cache
 def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, diffusion: bool = False):
-    dw = smoothing.dw
+    grad_factor = smoothing.grad_factor
 
     @wp.kernel(module="unique")
     def continuity_momentum(
@@ -62,8 +62,8 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         xa = nb.x[a]
         va = nb.v[a]
         rho_a = nb.rho[a]
-        pa_term = nb.p[a] / (rho_a * rho_a)
-        c_a = tait_sound_speed(eos, rho_a)
+        pa_term = nb.p_over_rho2[a]
+        c_a = nb.c[a]
         radius2 = radius * radius
         eps_h2 = eps * h * h
 
@@ -78,8 +78,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
             r_ab = planar(xa - nb.x[b])
             r2 = wp.dot(r_ab, r_ab)
             if r2 < radius2 and b != a:
-                r = wp.sqrt(r2)
-                grad_w = r_ab * (wp.static(dw)(r, h) / r)
+                grad_w = r_ab * wp.static(grad_factor)(r2, h)
                 m_b = nb.m[b]
                 rho_b = nb.rho[b]
                 u_ab = va - nb.v[b]
@@ -90,10 +89,10 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                 ur = wp.dot(u_ab, r_ab)
                 mu = h * ur / (r2 + eps_h2)
                 mu_abs_max = wp.max(mu_abs_max, wp.abs(mu))
-                coef = pa_term + nb.p[b] / (rho_b * rho_b)
+                coef = pa_term + nb.p_over_rho2[b]
                 if wp.static(viscosity):
                     if ur < 0.0:
-                        c_ab = 0.5 * (c_a + tait_sound_speed(eos, rho_b))
+                        c_ab = 0.5 * (c_a + nb.c[b])
                         coef += (-alpha * c_ab * mu + beta * mu * mu) / (0.5 * (rho_a + rho_b))
                 acc_ab = -m_b * coef * grad_w
                 acc += acc_ab

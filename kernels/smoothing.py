@@ -47,6 +47,25 @@ def gaussian_w_dw(r: float, h: float) -> wp.vec2:
 
 
 @wp.func
+def gaussian_grad_factor(r2: float, h: float) -> float:
+    """(dW/dr) / r of eq. 4 from r^2: -2 exp(-q^2) / (pi h^4 (1 - 10 exp(-9))). The pair loops
+    form grad_a W_ab = r_ab (dW/dr) / r with it, without a square root or a division."""
+    q2 = r2 / (h * h)
+    if q2 >= 9.0:
+        return 0.0
+    return -2.0 * wp.exp(-q2) * GAUSSIAN_NORM / (h * h * h * h)
+
+
+@wp.func
+def gaussian_w2(r2: float, h: float) -> float:
+    """W of eq. 4 from r^2 (no square root)."""
+    q2 = r2 / (h * h)
+    if q2 >= 9.0:
+        return 0.0
+    return (wp.exp(-q2) - GAUSSIAN_EXP9) * GAUSSIAN_NORM / (h * h)
+
+
+@wp.func
 def wendland_w(r: float, h: float) -> float:
     """Wendland C2: 7/(4 pi h^2) (1 - q/2)^4 (2q + 1), q = r/h < 2."""
     q = r / h
@@ -72,6 +91,21 @@ def wendland_w_dw(r: float, h: float) -> wp.vec2:
     return wp.vec2(wendland_w(r, h), wendland_dw(r, h))
 
 
+@wp.func
+def wendland_grad_factor(r2: float, h: float) -> float:
+    """(dW/dr) / r of Wendland C2: -35 (1 - q/2)^3 / (4 pi h^4) (no division by r)."""
+    q = wp.sqrt(r2) / h
+    if q >= 2.0:
+        return 0.0
+    s = 1.0 - 0.5 * q
+    return -5.0 * WENDLAND_NORM * s * s * s / (h * h * h * h)
+
+
+@wp.func
+def wendland_w2(r2: float, h: float) -> float:
+    return wendland_w(wp.sqrt(r2), h)
+
+
 @dataclass(frozen=True)
 class Smoothing:
     name: str
@@ -79,9 +113,11 @@ class Smoothing:
     dw: object  # wp.func (r, h) -> dW/dr
     w_dw: object  # wp.func (r, h) -> vec2(W, dW/dr)
     support: float  # support radius / h
+    grad_factor: object  # wp.func (r^2, h) -> (dW/dr) / r
+    w2: object  # wp.func (r^2, h) -> W
 
 
 SMOOTHING_FUNCTIONS = {
-    "gaussian": Smoothing("gaussian", gaussian_w, gaussian_dw, gaussian_w_dw, 3.0),
-    "wendland": Smoothing("wendland", wendland_w, wendland_dw, wendland_w_dw, 2.0),
+    "gaussian": Smoothing("gaussian", gaussian_w, gaussian_dw, gaussian_w_dw, 3.0, gaussian_grad_factor, gaussian_w2),
+    "wendland": Smoothing("wendland", wendland_w, wendland_dw, wendland_w_dw, 2.0, wendland_grad_factor, wendland_w2),
 }

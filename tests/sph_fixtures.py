@@ -6,6 +6,7 @@ from warpsph.warp_setup import init_warp  # noqa: E402
 
 init_warp()
 
+from warpsph.kernels.gather import particle_terms  # noqa: E402
 from warpsph.kernels.neighbours import OWNER_FLUID, NeighbourSet  # noqa: E402
 
 
@@ -24,8 +25,9 @@ def tank_dict(**over):
     return d
 
 
-def neighbour_set(x, v=None, rho=None, m=None, p=None, radius=0.1, device="cpu"):
-    """A NeighbourSet (all particles fluid) with its HashGrid, for kernel unit tests."""
+def neighbour_set(x, v=None, rho=None, m=None, p=None, radius=0.1, device="cpu", eos=None):
+    """A NeighbourSet (all particles fluid) with its HashGrid, for kernel unit tests. With a Tait
+    `eos`, the per-particle P/rho^2 and sound speed are filled as the solver fills them."""
     n = len(x)
     x3 = np.zeros((n, 3), dtype=np.float32)
     x3[:, :2] = x
@@ -40,9 +42,13 @@ def neighbour_set(x, v=None, rho=None, m=None, p=None, radius=0.1, device="cpu")
     nb.v = wp.array(np.asarray(v, dtype=np.float32), dtype=wp.vec2, device=device)
     nb.rho = wp.array(np.asarray(rho, dtype=np.float32), dtype=float, device=device)
     nb.p = wp.array(np.asarray(p, dtype=np.float32), dtype=float, device=device)
+    nb.p_over_rho2 = wp.zeros(n, dtype=float, device=device)
+    nb.c = wp.zeros(n, dtype=float, device=device)
     nb.m = wp.array(np.asarray(m, dtype=np.float32), dtype=float, device=device)
     nb.owner = wp.array(np.full(n, int(OWNER_FLUID), dtype=np.int32), dtype=int, device=device)
     nb.face = wp.full(n, -1, dtype=int, device=device)
+    if eos is not None:
+        wp.launch(particle_terms, dim=n, inputs=[eos, nb], device=device)
     grid.build(nb.x, radius)
     nb.grid = grid.id
     del lo

@@ -122,6 +122,8 @@ class Solver:
         nb.v = wp.zeros(total, dtype=wp.vec2, device=dev)
         nb.rho = wp.zeros(total, dtype=float, device=dev)
         nb.p = wp.zeros(total, dtype=float, device=dev)
+        nb.p_over_rho2 = wp.zeros(total, dtype=float, device=dev)
+        nb.c = wp.zeros(total, dtype=float, device=dev)
         masses = np.zeros(total, dtype=np.float32)
         masses[:n] = m.mass
         nb.m = wp.array(masses, dtype=float, device=dev)
@@ -150,6 +152,7 @@ class Solver:
         self.n_body_ghost = n_body
         self.n_ghost = n_body + n_wall
         total = self.n_fluid + self.n_ghost
+        wp.launch(gather.particle_terms, dim=total, inputs=[m.eos, self.nb], device=m.device)
         self.grid.build(points=self.nb.x[:total], radius=m.radius)
 
     def reuse_neighbours_once(self) -> None:

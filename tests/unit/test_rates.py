@@ -19,7 +19,7 @@ def _eos(c0=20.0):
 
 def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0):
     radius = sm.support * h
-    nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
+    nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius, eos=_eos())
     n = len(x)
     drho = wp.zeros(n, dtype=float)
     acc = wp.zeros(n, dtype=wp.vec2)
