@@ -10,10 +10,12 @@ import copy
 import dataclasses
 import json
 import math
+import re
+import reprlib
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import get_args, get_origin, get_type_hints
+from typing import Callable, NamedTuple, get_args, get_origin, get_type_hints
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -25,10 +27,24 @@ class SceneError(ValueError):
     """A scene file or override is invalid; the message names the field."""
 
 
-def spec(default=dataclasses.MISSING, *, lo=None, hi=None, lo_open=False, choices=None, doc="",
-         factory=None):
-    """A schema field: default, numeric range [lo, hi] (lo exclusive if lo_open), allowed values."""
-    meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "doc": doc}
+class StringForm(NamedTuple):
+    """The allowed form of a string field: a regular expression and how to say it in a message."""
+    regex: re.Pattern
+    description: str
+
+
+# The scene name is the default output folder runs/<name>: a slug, so it can never climb out of
+# runs/ ("../x"), make subfolders ("a/b"), hide (".x") or exceed file-system name limits.
+SCENE_NAME = StringForm(re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}"),
+                        "1 to 64 letters, digits, '_' and '-', starting with a letter or digit "
+                        "(it names the output folder runs/<name>)")
+
+
+def spec(default=dataclasses.MISSING, *, lo=None, hi=None, lo_open=False, choices=None, form=None,
+         doc="", factory=None):
+    """A schema field: default, numeric range [lo, hi] (lo exclusive if lo_open), allowed values,
+    allowed string form (a StringForm)."""
+    meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "form": form, "doc": doc}
     if factory is not None:
         return field(default_factory=factory, metadata=meta)
     return field(default=default, metadata=meta)
@@ -134,7 +150,7 @@ class BodySpec:
 
 @dataclass(kw_only=True)
 class Scene:
-    name: str = spec(doc="scene name")
+    name: str = spec(form=SCENE_NAME, doc="scene name (a slug; the default output is runs/<name>)")
     description: str = spec("", doc="one line shown by `warpsph list`")
     parameters: dict = spec(factory=dict, doc="named numbers that numeric fields may use in expressions")
     tank: TankSpec = spec(factory=TankSpec)
@@ -159,56 +175,99 @@ def _type_name(tp) -> str:
     return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(tp, str(tp))
 
 
+_SHORT_REPR = reprlib.Repr()
+_SHORT_REPR.maxstring = _SHORT_REPR.maxother = _SHORT_REPR.maxlong = 80
+_SHORT_REPR.maxlevel = 3
+
+
+def _show(value) -> str:
+    """A value for a message: bounded in length and nesting, so a 100 000-character string or a
+    deeply nested list neither floods the terminal nor overflows the stack of repr()."""
+    try:
+        return _SHORT_REPR.repr(value)
+    except ValueError:  # repr() of an int with more than sys.get_int_max_str_digits() digits
+        return f"a {type(value).__name__} too large to show"
+
+
 def _check_scalar(value, tp, where: str, meta: dict):
+    value = _check_type(value, tp, where)
+    _check_range(value, where, meta)
+    _check_allowed(value, where, meta)
+    return value
+
+
+def _check_type(value, tp, where: str):
     if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise SceneError(f"scene field '{where}': expected a number, got {value!r}")
-        value = float(value)
-        if not math.isfinite(value):
-            raise SceneError(f"scene field '{where}': must be finite, got {value!r}")
-    elif tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            else:
-                raise SceneError(f"scene field '{where}': expected an integer, got {value!r}")
-    elif tp is str:
-        if not isinstance(value, str):
-            raise SceneError(f"scene field '{where}': expected a string, got {value!r}")
-    elif tp is bool:
-        if not isinstance(value, bool):
-            raise SceneError(f"scene field '{where}': expected true or false, got {value!r}")
-    lo, hi, choices = meta.get("lo"), meta.get("hi"), meta.get("choices")
+        return _finite_float(value, where)
+    if tp is int and isinstance(value, float) and value.is_integer():
+        return int(value)
+    matches = {int: isinstance(value, int) and not isinstance(value, bool),
+               str: isinstance(value, str), bool: isinstance(value, bool)}.get(tp, True)
+    if not matches:
+        raise SceneError(f"scene field '{where}': expected {_type_name(tp)}, got {_show(value)}")
+    return value
+
+
+def _finite_float(value, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SceneError(f"scene field '{where}': expected a number, got {_show(value)}")
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range (tomllib does not bound integers)
+        number = math.inf
+    if not math.isfinite(number):
+        raise SceneError(f"scene field '{where}': must be finite, got {_show(value)}")
+    return number
+
+
+def _check_range(value, where: str, meta: dict):
+    lo, hi = meta.get("lo"), meta.get("hi")
     if lo is not None and (value < lo or (meta.get("lo_open") and value == lo)):
         op = ">" if meta.get("lo_open") else ">="
         rng = f"{op} {lo}" + (f" and <= {hi}" if hi is not None else "")
-        raise SceneError(f"scene field '{where}': {value!r} is out of range; allowed: {rng}")
+        raise SceneError(f"scene field '{where}': {_show(value)} is out of range; allowed: {rng}")
     if hi is not None and value > hi:
-        raise SceneError(f"scene field '{where}': {value!r} is out of range; allowed: <= {hi}")
+        raise SceneError(f"scene field '{where}': {_show(value)} is out of range; allowed: <= {hi}")
+
+
+def _check_allowed(value, where: str, meta: dict):
+    choices, form = meta.get("choices"), meta.get("form")
     if choices is not None and value not in choices:
-        raise SceneError(f"scene field '{where}': {value!r} is not allowed; choose one of: "
+        raise SceneError(f"scene field '{where}': {_show(value)} is not allowed; choose one of: "
                          + ", ".join(choices))
-    return value
+    if form is not None and not form.regex.fullmatch(value):
+        raise SceneError(f"scene field '{where}': {_show(value)} is not allowed; use {form.description}")
 
 
 def _build(cls, data, where: str, params: dict):
     if not isinstance(data, dict):
-        raise SceneError(f"scene field '{where or 'scene'}': expected a table, got {data!r}")
+        raise SceneError(f"scene field '{where or 'scene'}': expected a table, got {_show(data)}")
     hints = get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - names)
+    unknown = sorted(set(data) - names, key=str)
     if unknown:
-        raise SceneError(f"scene field '{_join(where, unknown[0])}': unknown key; allowed keys in "
-                         f"'{where or 'scene'}': " + ", ".join(sorted(names)))
+        raise _unknown_key(where, unknown[0], names)
     kwargs = {}
     for f in dataclasses.fields(cls):
         path = _join(where, f.name)
-        if f.name not in data:
+        if dataclasses.is_dataclass(hints[f.name]) and f.name not in data:
+            # a missing section is an empty table: its defaults apply and its required fields are
+            # reported by name (the default factory, e.g. TankSpec(), would raise a TypeError)
+            kwargs[f.name] = _build(hints[f.name], {}, path, params)
+        elif f.name not in data:
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise SceneError(f"scene field '{path}': missing (required): {f.metadata.get('doc', '')}")
-            continue
-        kwargs[f.name] = _convert(hints[f.name], data[f.name], path, f.metadata, params)
+        else:
+            kwargs[f.name] = _convert(hints[f.name], data[f.name], path, f.metadata, params)
     return cls(**kwargs)
+
+
+def _unknown_key(where: str, key, names) -> SceneError:
+    table = where or "scene"
+    # a key that is not a plain name ('', 'a b', 'x.y') is quoted after its table, not joined to it
+    field = _join(where, key) if isinstance(key, str) and key.isidentifier() else table
+    return SceneError(f"scene field '{field}': unknown key {_show(key)}; allowed keys in '{table}': "
+                      + ", ".join(sorted(names)))
 
 
 def _convert(tp, value, path, meta, params):
@@ -219,7 +278,7 @@ def _convert(tp, value, path, meta, params):
     if get_origin(tp) is list:
         (item_tp,) = get_args(tp)
         if not isinstance(value, list):
-            raise SceneError(f"scene field '{path}': expected a list, got {value!r}")
+            raise SceneError(f"scene field '{path}': expected a list, got {_show(value)}")
         return [_convert(item_tp, v, f"{path}[{i}]", meta, params) for i, v in enumerate(value)]
     return _check_scalar(_maybe_expression(value, tp, path, params), tp, path, meta)
 
@@ -228,11 +287,47 @@ def _convert(tp, value, path, meta, params):
 # Parameters and expressions: `[parameters] H = 0.6` and `depth = "H"`, `length = "5.366 * H"`
 # ---------------------------------------------------------------------------------------------
 
-_FUNCTIONS = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp,
-              "log": math.log, "radians": math.radians, "degrees": math.degrees, "min": min, "max": max}
+class _Function(NamedTuple):
+    apply: Callable[..., float]
+    min_args: int = 1
+    max_args: int | None = 1  # None: any number
+
+    def accepts(self, count: int) -> bool:
+        return self.min_args <= count and (self.max_args is None or count <= self.max_args)
+
+    def arity(self) -> str:
+        if self.max_args is None:
+            return f"{self.min_args} or more arguments"
+        if self.max_args == self.min_args:
+            return f"{self.min_args} argument" + ("s" if self.min_args != 1 else "")
+        return f"{self.min_args} to {self.max_args} arguments"
+
+
+# The argument counts are checked before a call: sqrt(1, 2) or min() would otherwise be a TypeError
+# from inside math. min and max take their arguments as a tuple, so min(x) is x.
+_FUNCTIONS = {"sqrt": _Function(math.sqrt), "sin": _Function(math.sin), "cos": _Function(math.cos),
+              "tan": _Function(math.tan), "exp": _Function(math.exp),
+              "log": _Function(math.log, 1, 2),  # log(x) or log(x, base)
+              "radians": _Function(math.radians), "degrees": _Function(math.degrees),
+              "min": _Function(lambda *xs: min(xs), 1, None), "max": _Function(lambda *xs: max(xs), 1, None)}
 _CONSTANTS = {"pi": math.pi}
+
+
+def _power(base: float, exponent: float) -> float:
+    # The operands are floats (constants and parameters are converted), so 10**10**10 is one float
+    # pow that overflows at once instead of building a ten-billion-digit integer.
+    if base < 0 and not exponent.is_integer():
+        raise ValueError("a negative number to a fractional power is not a real number")
+    return base ** exponent
+
+
 _BINARY = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
-           ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b}
+           ast.Div: lambda a, b: a / b, ast.Pow: _power}
+
+# Bounds checked before evaluating: the parser and the evaluator recurse, so a field of 100 000
+# "+1" would raise RecursionError; scene expressions are a line long and a few levels deep.
+MAX_EXPRESSION_CHARS = 500
+MAX_EXPRESSION_DEPTH = 100
 
 
 def _parameters(value, path) -> dict:
@@ -257,40 +352,87 @@ def _maybe_expression(value, tp, path, params):
 
 def evaluate_expression(text: str, params: dict, path: str) -> float:
     """Arithmetic on numbers, parameters, pi and a few math functions; nothing else is evaluated."""
+    expression = _Expression(text, params, path)
+    tree = expression.parse()
     try:
-        tree = ast.parse(text, mode="eval")
-    except SyntaxError:
-        raise SceneError(f"scene field '{path}': {text!r} is not a number or an arithmetic expression") from None
+        return expression.value(tree)
+    except SceneError:
+        raise
+    except OverflowError:
+        raise expression.error("a result is too large (overflow)") from None
+    except (ArithmeticError, ValueError) as exc:  # math domain errors, division by zero
+        raise SceneError(f"scene field '{path}': {_show(text)} cannot be evaluated: {exc}") from None
 
-    def ev(node):
+
+class _Expression:
+    """The expression of one field; every error it raises names that field."""
+
+    def __init__(self, text: str, params: dict, path: str):
+        self.text, self.params, self.path = text, params, path
+
+    def error(self, problem: str) -> SceneError:
+        return SceneError(f"scene field '{self.path}': {_show(self.text)}: {problem}")
+
+    def parse(self) -> ast.Expression:
+        if len(self.text) > MAX_EXPRESSION_CHARS:
+            raise self.error(f"an expression may have at most {MAX_EXPRESSION_CHARS} characters, "
+                             f"this one has {len(self.text)}")
+        try:
+            tree = ast.parse(self.text, mode="eval")
+        except (SyntaxError, ValueError):  # ValueError: a null byte, before Python 3.11.4
+            raise SceneError(f"scene field '{self.path}': {_show(self.text)} is not a number or an "
+                             f"arithmetic expression") from None
+        if _depth(tree) > MAX_EXPRESSION_DEPTH:
+            raise self.error(f"nested more than {MAX_EXPRESSION_DEPTH} levels deep")
+        return tree
+
+    def value(self, node) -> float:
+        result = self._evaluate(node)
+        if not math.isfinite(result):  # 1e308 * 10 is inf without an exception
+            raise self.error("a result is too large (overflow)")
+        return result
+
+    def _evaluate(self, node) -> float:
         if isinstance(node, ast.Expression):
-            return ev(node.body)
+            return self.value(node.body)
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
             return float(node.value)
         if isinstance(node, ast.Name):
-            if node.id in params:
-                return params[node.id]
-            if node.id in _CONSTANTS:
-                return _CONSTANTS[node.id]
-            raise SceneError(f"scene field '{path}': unknown name {node.id!r} in {text!r}; parameters: "
-                             + (", ".join(sorted(params)) or "(none defined in [parameters])"))
+            return self._name(node.id)
         if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-            return _BINARY[type(node.op)](ev(node.left), ev(node.right))
+            return _BINARY[type(node.op)](self.value(node.left), self.value(node.right))
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-            v = ev(node.operand)
+            v = self.value(node.operand)
             return -v if isinstance(node.op, ast.USub) else v
         if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCTIONS
                 and not node.keywords):
-            return float(_FUNCTIONS[node.func.id](*[ev(a) for a in node.args]))
-        raise SceneError(f"scene field '{path}': {text!r}: only numbers, parameters, + - * / **, pi and "
-                         f"{', '.join(sorted(_FUNCTIONS))} are allowed")
+            return self._call(node.func.id, node.args)
+        raise self.error(f"only numbers, parameters, + - * / **, pi and {', '.join(sorted(_FUNCTIONS))} "
+                         f"are allowed")
 
-    try:
-        return ev(tree)
-    except (ArithmeticError, ValueError) as exc:
-        if isinstance(exc, SceneError):
-            raise
-        raise SceneError(f"scene field '{path}': {text!r} cannot be evaluated: {exc}") from None
+    def _name(self, name: str) -> float:
+        if name in self.params:
+            return float(self.params[name])
+        if name in _CONSTANTS:
+            return _CONSTANTS[name]
+        raise SceneError(f"scene field '{self.path}': unknown name {name!r} in {_show(self.text)}; parameters: "
+                         + (", ".join(sorted(self.params)) or "(none defined in [parameters])"))
+
+    def _call(self, name: str, args: list) -> float:
+        function = _FUNCTIONS[name]
+        if not function.accepts(len(args)):
+            raise self.error(f"{name}() takes {function.arity()}, got {len(args)}")
+        return float(function.apply(*[self.value(a) for a in args]))
+
+
+def _depth(tree: ast.AST) -> int:
+    """Nesting depth of a syntax tree, found without recursion (it guards the recursion after)."""
+    deepest, stack = 0, [(tree, 1)]
+    while stack:
+        node, depth = stack.pop()
+        deepest = max(deepest, depth)
+        stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+    return deepest
 
 
 def _join(where, name):
@@ -303,42 +445,55 @@ def _join(where, name):
 
 def parse_value(text: str):
     """A --set value is read as a TOML value (number, bool, string, list); bare words are strings."""
+    # not TOML (TOMLDecodeError is a ValueError, and so is an integer of over 4300 digits), or
+    # nested deeper than tomllib's recursion reaches: the text itself
     try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+        table = tomllib.loads(f"v = {text}")
+    except (ValueError, RecursionError):
         return text
+    # "1\nname = 'x'" is TOML of two keys: the value is the whole text, so it is not a number
+    return table["v"] if len(table) == 1 else text
 
 
 def apply_override(data: dict, assignment: str) -> None:
     """Apply `a.b.c=value` to the raw scene dict. List items are addressed by index or by name
     (`probes.p_c025.x=1.0`)."""
-    if "=" not in assignment:
-        raise SceneError(f"--set {assignment!r}: expected KEY=VALUE, e.g. fluid.depth=0.6")
-    key, text = assignment.split("=", 1)
-    parts = key.strip().split(".")
+    key, parts, text = _split_assignment(assignment)
     node = data
     for i, part in enumerate(parts[:-1]):
         where = ".".join(parts[: i + 1])
-        if isinstance(node, list):
-            node = _list_item(node, part, where)
-        else:
-            node = node.setdefault(part, {})
+        node = _list_item(node, part, where) if isinstance(node, list) else node.setdefault(part, {})
         if not isinstance(node, (dict, list)):
             raise SceneError(f"--set {key}: '{where}' is not a table")
-    last = parts[-1]
     if isinstance(node, list):
         raise SceneError(f"--set {key}: address a field of a list item, e.g. probes.0.x")
-    node[last] = parse_value(text.strip())
+    node[parts[-1]] = parse_value(text.strip())
+
+
+def _split_assignment(assignment: str) -> tuple[str, list[str], str]:
+    """KEY=VALUE into the key, its dotted parts (none empty) and the value text."""
+    if "=" not in assignment:
+        raise SceneError(f"--set {_show(assignment)}: expected KEY=VALUE, e.g. fluid.depth=0.6")
+    key, text = assignment.split("=", 1)
+    parts = [part.strip() for part in key.split(".")]
+    if not all(parts):
+        raise SceneError(f"--set {_show(assignment)}: KEY must be names or list indices joined by dots, "
+                         f"e.g. fluid.depth or probes.0.x")
+    return ".".join(parts), parts, text
 
 
 def _list_item(items: list, part: str, where: str):
-    if part.isdigit() and int(part) < len(items):
+    parent = where.rsplit(".", 1)[0]
+    if not items:
+        raise SceneError(f"--set: '{parent}' is an empty list; set it whole, e.g. {parent}=[...]")
+    # isdecimal, not isdigit: int() rejects digits such as '²' that isdigit accepts
+    if part.isdecimal() and int(part) < len(items):
         return items[int(part)]
     for item in items:
         if isinstance(item, dict) and item.get("name") == part:
             return item
-    names = [str(it.get("name")) for it in items if isinstance(it, dict)]
-    raise SceneError(f"--set: no item '{part}' in '{where.rsplit('.', 1)[0]}'; use an index "
+    names = [_show(it.get("name")) for it in items if isinstance(it, dict)]
+    raise SceneError(f"--set: no item {_show(part)} in '{parent}'; use an index "
                      f"0..{len(items) - 1} or a name: " + ", ".join(names))
 
 
@@ -362,9 +517,15 @@ def read_scene_data(path: str | Path) -> dict:
     if not path.is_file():
         raise SceneError(f"scene file '{path}' does not exist")
     try:
-        return tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
+        return tomllib.loads(path.read_text(encoding="utf-8"))  # TOML is UTF-8 by its specification
+    except OSError as exc:
+        raise SceneError(f"scene file '{path}': cannot be read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"scene file '{path}': not UTF-8 text (TOML files are UTF-8)") from None
+    except ValueError as exc:  # TOMLDecodeError, or an integer of over 4300 digits
         raise SceneError(f"scene file '{path}': not valid TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses into nested arrays and inline tables
+        raise SceneError(f"scene file '{path}': arrays or tables are nested too deeply") from None
 
 
 def load_scene_file(path: str | Path, overrides: list[str] | tuple = ()) -> Scene:
@@ -394,7 +555,7 @@ def validate_scene(scene: Scene) -> None:
         raise SceneError(f"scene field 'probes': duplicate probe names {sorted(dup)}")
     for i, p in enumerate(scene.probes):
         if not p.name or not p.name.replace("_", "").isalnum():
-            raise SceneError(f"scene field 'probes[{i}].name': {p.name!r} must be letters, digits "
+            raise SceneError(f"scene field 'probes[{i}].name': {_show(p.name)} must be letters, digits "
                              f"and underscores (it names an HDF5 dataset and a CSV column)")
         if p.kind in ("pressure", "gauge") and not (0.0 <= p.x <= t.length):
             raise SceneError(f"scene field 'probes[{i}].x': {p.x} m is outside the tank [0, {t.length}]")
@@ -402,7 +563,7 @@ def validate_scene(scene: Scene) -> None:
             raise SceneError(f"scene field 'probes[{i}].y': {p.y} m is outside the tank [0, {t.height}]")
     for i, s in enumerate(sensor for b in scene.bodies for sensor in b.sensors):
         if not s.name or not s.name.replace("_", "").isalnum():
-            raise SceneError(f"scene field 'bodies.sensors[{i}].name': {s.name!r} must be letters, digits and underscores")
+            raise SceneError(f"scene field 'bodies.sensors[{i}].name': {_show(s.name)} must be letters, digits and underscores")
     body_names = [b.name for b in scene.bodies]
     if len(set(body_names)) != len(body_names):
         raise SceneError(f"scene field 'bodies': duplicate body names {body_names}")
@@ -414,7 +575,17 @@ def validate_scene(scene: Scene) -> None:
     if scene.fluid.viscosity > 0.0 and scene.bodies:
         raise SceneError("scene field 'fluid.viscosity': the laminar viscosity is not coupled to bodies; "
                          "allowed with bodies: 0 (artificial viscosity only)")
+    _check_vertex_pairs(scene.bodies)
     # geometry checks of bodies (closed convex polygon, inside the tank, no overlap) live with the geometry
     from .bodies import validate_bodies
 
     validate_bodies(scene)
+
+
+def _check_vertex_pairs(bodies: list[BodySpec]) -> None:
+    # the schema says list[list[float]]; a ragged list such as [[0, 0], [1]] would make numpy fail
+    # in the geometry checks
+    for i, body in enumerate(bodies):
+        for j, vertex in enumerate(body.vertices):
+            if len(vertex) != 2:
+                raise SceneError(f"scene field 'bodies[{i}].vertices[{j}]': expected [x, y], got {_show(vertex)}")

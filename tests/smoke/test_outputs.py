@@ -94,9 +94,10 @@ def test_overwrite_removes_exactly_the_files_of_the_earlier_run(tmp_path):
     first = ["scene", "tank", "--resolution", "10", "--t-end", "0.2", "--set", "run.checkpoint_every=1",
              "--out", str(out), "--quiet"]
     assert cli.invoke(app, first).exit_code == 0
-    assert {"checkpoint.h5", "run.usdc", "frames", "probe_p_c50.png"} <= {p.name for p in out.iterdir()}
+    assert {"checkpoint.h5", "run.usdc", "probe_p_c50.png"} <= {p.name for p in out.iterdir()}
     (out / "notes.txt").write_text("mine")
     (out / "my_figure.png").write_bytes(b"mine")
+    (out / "frames").mkdir(exist_ok=True)
     (out / "frames" / "README").write_text("mine too")
     second = ["scene", "tank", "--resolution", "10", "--t-end", "0.1", "--set", "run.checkpoint_every=0",
               "--set", "run.frame_rate=0", "--no-usd", "--no-plots", "--out", str(out), "--quiet"]

@@ -1,7 +1,7 @@
 """Scene schema: bad input gives a clear error naming the field and the allowed values."""
 import pytest
 
-from warpsph.config import SceneError, load_scene_file, scene_from_dict
+from warpsph.config import SceneError, load_scene_file, read_scene_data, scene_from_dict
 from warpsph.scenes import scene_names, scene_path
 from sph_fixtures import tank_dict
 
@@ -52,6 +52,24 @@ def test_override_sets_nested_and_list_fields():
         scene_from_dict(d, ["fluid.depth"])
 
 
+def test_missing_section_names_its_required_fields():
+    d = tank_dict()
+    del d["tank"]
+    with pytest.raises(SceneError, match="'tank.length': missing"):
+        scene_from_dict(d)
+
+
+def test_odd_unknown_keys_are_quoted():
+    with pytest.raises(SceneError, match="scene field 'scene': unknown key ''; allowed keys in 'scene'"):
+        scene_from_dict({**tank_dict(), "": 1})
+    d = tank_dict()
+    d["fluid"]["a b"] = 1
+    with pytest.raises(SceneError, match="scene field 'fluid': unknown key 'a b'"):
+        scene_from_dict(d)
+    with pytest.raises(SceneError, match="scene field 'fluid.colour': unknown key 'colour'"):
+        scene_from_dict(tank_dict(fluid__colour=1))
+
+
 def test_bad_file(tmp_path):
     with pytest.raises(SceneError, match="does not exist"):
         load_scene_file(tmp_path / "nope.toml")
@@ -82,3 +100,146 @@ def test_dambreak_scales_with_H():
     # the top-edge placement (Greco 2001, Adami et al. 2012): the 0.09 m face spans 0.07-0.16 m
     top = {p.name: p for p in s.probes}["p_wall_016_top"]
     assert abs(top.y + 0.5 * top.diameter - 0.16) < 1e-3 and abs(top.diameter - 0.09) < 1e-9
+
+
+# --- scene names: the default output folder is runs/<name> ----------------------------------
+
+@pytest.mark.parametrize("name", ["../escape", "a/b", "", ".hidden", "x" * 200, "-dash", "a b", "ta\nnk",
+                                  "C:\\x", "tank/../..", "é"], ids=lambda name: repr(name)[:24])
+def test_scene_name_must_be_a_slug(name):
+    d = tank_dict()
+    d["name"] = name
+    with pytest.raises(SceneError, match=r"scene field 'name': .* is not allowed; use 1 to 64 letters"):
+        scene_from_dict(d)
+
+
+@pytest.mark.parametrize("name", ["tank", "A", "dam-break_2", "0run", "x" * 64], ids=lambda name: name[:24])
+def test_scene_name_slugs_pass(name):
+    d = tank_dict()
+    d["name"] = name
+    assert scene_from_dict(d).name == name
+
+
+# --- expressions: every failure is a SceneError that names the field ------------------------
+
+@pytest.mark.parametrize("override,fragment", [
+    ("parameters.H=sqrt(1,2)", "'parameters.H': 'sqrt(1,2)': sqrt() takes 1 argument, got 2"),
+    ("run.t_end=min()", "'run.t_end': 'min()': min() takes 1 or more arguments, got 0"),
+    ("run.t_end='log(1, 2, 3)'", "log() takes 1 to 2 arguments, got 3"),
+    ("fluid.depth='(-8)**0.5'", "'fluid.depth': '(-8)**0.5' cannot be evaluated: a negative number to a "
+                                "fractional power is not a real number"),
+    ("run.t_end='10**10**10'", "'run.t_end': '10**10**10': a result is too large (overflow)"),
+    ("run.t_end='1/(1e308*10)'", "'run.t_end': '1/(1e308*10)': a result is too large (overflow)"),
+    ("run.t_end='1e999 - 1e999'", "'run.t_end': '1e999 - 1e999': a result is too large"),
+    ("run.t_end='exp(1000)'", "'run.t_end': 'exp(1000)': a result is too large"),
+    ("run.t_end='1' * 0", "'run.t_end'"),
+    ("run.t_end='" + "-" * 300 + "1'", "'run.t_end': '-----"),
+    ("run.t_end='" + "1" * 100_000 + "'", "an expression may have at most 500 characters, this one has 100000"),
+    ('run.t_end="1\\u0000"', "'run.t_end': '1\\x00' is not a number or an arithmetic expression"),
+], ids=lambda v: v[:40] if isinstance(v, str) else None)
+def test_bad_expressions_name_the_field(override, fragment):
+    with pytest.raises(SceneError) as err:
+        scene_from_dict(tank_dict(), [override])
+    assert fragment in str(err.value)
+    assert len(str(err.value)) < 400  # a huge expression is shortened in the message
+
+
+def test_min_max_take_one_or_more_arguments():
+    d = tank_dict()
+    d["run"]["t_end"] = "max(0.2) + min(0.3, 0.1, 0.2) - max(0.05, 0.1)"
+    assert abs(scene_from_dict(d).run.t_end - 0.2) < 1e-15
+
+
+def _tank_file_with(tmp_path, t_end_text: str):
+    path = tmp_path / "tank.toml"
+    path.write_text(scene_path("tank").read_text().replace("t_end = 3.83", f"t_end = {t_end_text}"))
+    return path
+
+
+@pytest.mark.parametrize("t_end_text,fragment", [
+    ('"1' + "+1" * 100_000 + '"', "an expression may have at most 500 characters"),
+    ('"' + "(" * 150 + "1" + ")" * 150 + '"', None),  # deep parentheses in range: a number
+    ('"' + "-" * 150 + "1" + '"', "nested more than 100 levels deep"),
+    ('"' + "1+(" * 110 + "1" + ")" * 110 + '"', "nested more than 100 levels deep"),
+    ('"' + "(" * 201 + "1" + ")" * 201 + '"', "is not a number or an arithmetic expression"),
+], ids=["100k_plus_ones", "150_parentheses", "150_minus", "110_nested_sums", "201_parentheses"])
+def test_deep_or_long_expressions_in_a_file(tmp_path, t_end_text, fragment):
+    path = _tank_file_with(tmp_path, t_end_text)
+    if fragment is None:
+        assert load_scene_file(path).run.t_end == 1.0
+        return
+    with pytest.raises(SceneError, match=r"scene field 'run\.t_end'") as err:
+        load_scene_file(path)
+    assert fragment in str(err.value)
+
+
+@pytest.mark.parametrize("content,fragment", [
+    ("v = " + "[" * 2000 + "]" * 2000, "nested too deeply"),
+    ("name = 'tank'\n[run]\nt_end = " + "1" * 5000, "not valid TOML"),
+    (b"name = '\xff'", "not UTF-8 text"),
+], ids=["deep_arrays", "5000_digits", "latin1"])
+def test_unreadable_files(tmp_path, content, fragment):
+    path = tmp_path / "bad.toml"
+    path.write_bytes(content if isinstance(content, bytes) else content.encode())
+    with pytest.raises(SceneError, match=fragment):
+        load_scene_file(path)
+
+
+def test_integers_beyond_the_float_range():
+    d = tank_dict()
+    d["fluid"]["depth"] = 10 ** 400
+    with pytest.raises(SceneError, match="'fluid.depth': must be finite, got 1000"):
+        scene_from_dict(d)
+
+
+def test_ragged_polygon_vertices():
+    d = tank_dict()
+    d["bodies"] = [{"name": "b", "shape": "polygon", "vertices": [[0.1, 0.55], [0.2], [0.15, 0.59]]}]
+    with pytest.raises(SceneError, match=r"'bodies\[0\]\.vertices\[1\]': expected \[x, y\], got \[0\.2\]"):
+        scene_from_dict(d)
+
+
+# --- --set KEY=VALUE: any key or value is a SceneError, never a traceback --------------------
+
+@pytest.mark.parametrize("overrides,fragment", [
+    (["a..b=1"], "KEY must be names or list indices joined by dots"),
+    (["=1"], "KEY must be names or list indices joined by dots"),
+    (["fluid.=1"], "KEY must be names or list indices joined by dots"),
+    (["probes.99.x=1"], "no item '99' in 'probes'; use an index 0..7 or a name"),
+    (["probes.\u00b2.x=1"], "no item '\u00b2' in 'probes'"),
+    (["bodies.0.x=1"], "'bodies' is an empty list"),
+    (["fluid=3", "fluid.depth=1"], "--set fluid.depth: 'fluid' is not a table"),
+    (["run.t_end.x=1"], "--set run.t_end.x: 'run.t_end' is not a table"),
+    (["tank.walls.0.x=1"], "'tank.walls.0' is not a table"),
+    (["tank.walls.0=1"], "address a field of a list item"),
+    (["run.t_end=" + "1" * 5000], "'run.t_end'"),
+    (["run.pressure_range=" + "[" * 2000 + "]" * 2000], "'run.pressure_range': expected a list"),
+    (["run.t_end=1\nname = 'x'"], "'run.t_end'"),
+], ids=lambda v: repr(v)[:40] if isinstance(v, list) else None)
+def test_bad_overrides_are_scene_errors(overrides, fragment):
+    data = read_scene_data(scene_path("tank"))
+    data["bodies"] = []
+    with pytest.raises(SceneError) as err:
+        scene_from_dict(data, overrides)
+    assert fragment in str(err.value)
+
+
+# --- the CLI: a clear `error:` line naming the field, exit 2, before any run starts ----------
+
+@pytest.mark.parametrize("args,field", [
+    (["--set", "parameters.H=sqrt(1,2)", "--t-end", "0.01"], "parameters.H"),
+    (["--set", "fluid.depth=sqrt(1,2)", "--t-end", "0.01"], "fluid.depth"),
+    (["--set", "run.t_end=min()"], "run.t_end"),
+    (["--set", "name=../escape", "--t-end", "0.01"], "name"),
+])
+def test_cli_reports_bad_overrides(args, field, tmp_path):
+    from typer.testing import CliRunner
+
+    from warpsph.cli import app
+
+    # --out and no extra files: should the check ever regress, the run stays small and in tmp_path
+    safe = ["--out", str(tmp_path / "out"), "--no-usd", "--no-plots"]
+    result = CliRunner().invoke(app, ["scene", "tank", *args, *safe])
+    assert result.exit_code == 2, (result.output, result.exception)
+    assert f"error: scene field '{field}'" in result.output
+    assert "Traceback" not in result.output
