@@ -88,8 +88,8 @@ class NumericsSpec:
     delta: float = spec(0.0, lo=0.0, hi=1.0, doc="density diffusion coefficient (delta-SPH, not in the paper; 0: off)")
     shifting: float = spec(0.0, lo=0.0, hi=10.0,
                            doc="particle shifting coefficient A (Sun et al. 2017 / Skillen et al. 2013, not in the paper; 0: off)")
-    integrator: str = spec("predictor_corrector", choices=("predictor_corrector", "verlet"),
-                           doc="time integration scheme")
+    integrator: str = spec("predictor_corrector", choices=("predictor_corrector", "verlet", "pec"),
+                           doc="time integration scheme (pec: predict-evaluate-correct, one evaluation a step)")
     cfl: float = spec(0.25, lo=0.0, lo_open=True, hi=1.0, doc="CFL number of the adaptive time step")
     dt_max: float = spec(1.0e-3, lo=0.0, lo_open=True, doc="upper bound of the time step [s]")
     reinit_every: int = spec(20, lo=0, doc="steps between MLS density re-initialisations (0: off)")

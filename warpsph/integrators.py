@@ -4,6 +4,11 @@ predictor_corrector (Monaghan 1989; Colagrossi & Landrini 2003), two evaluations
     y* = y^n + dt/2 F(y^n);  y^{n+1} = y^n + dt F(y*)   (positions advance with v*)
 verlet (Monaghan 1994), one evaluation a step, with an Euler step every N steps and right after a
 density re-initialisation (which breaks the rho^{n-1} history).
+pec, predict-evaluate-correct, one evaluation a step (the scheme of PySPH's PECIntegrator): the
+predictor's half step takes the rates of the previous step's mid-point evaluation,
+    y* = y^n + dt/2 F(y*_{n-1});  y^{n+1} = y^n + dt F(y*)
+so it costs what Verlet costs and keeps the predictor-corrector's mid-point corrector. Those
+last rates are part of the state: a checkpoint carries them (`rate_arrays`).
 """
 from __future__ import annotations
 
@@ -27,11 +32,17 @@ class PredictorCorrector:
         self.rho_half = wp.zeros(n, dtype=float, device=dev)
         self.body_half = None
 
+    def rate_arrays(self) -> dict:
+        return {}  # every step starts with an evaluation: nothing carries over
+
+    def _start_rates(self, state) -> None:
+        self.solver.eval_rates(state.x, state.v, state.rho, state.body)
+
     def step(self, state) -> float:
         s = self.solver
         dev = s.model.device
         body = state.body
-        s.eval_rates(state.x, state.v, state.rho, body)
+        self._start_rates(state)
         dt = s.time_step(state.rho)
         wp.launch(integrate.euler_update, dim=s.n_fluid,
                   inputs=[state.x, state.v, state.rho, state.v, s.accel, s.drho_dt, 0.5 * dt,
@@ -56,6 +67,24 @@ class PredictorCorrector:
         pass
 
 
+class PredictEvaluateCorrect(PredictorCorrector):
+    name = "pec"
+    evaluations_per_step = 1
+
+    def rate_arrays(self) -> dict:
+        """The last evaluation's rates, which the next predictor uses (saved with a checkpoint)."""
+        s = self.solver
+        arrays = {"rate_accel": s.accel, "rate_drho_dt": s.drho_dt, "rate_mu_max": s.mu_max}
+        if s.has_bodies:
+            arrays["rate_body_accel"] = s.body_accel
+        return arrays
+
+    def _start_rates(self, state) -> None:
+        if not state.history.get("has_rates", False):  # the first step: the rates of y^0
+            super()._start_rates(state)
+            state.history["has_rates"] = True
+
+
 class Verlet:
     name = "verlet"
     evaluations_per_step = 1
@@ -78,8 +107,11 @@ class Verlet:
                       inputs=[state.body.pos, state.body.vel, s.body_accel, dt], device=s.model.device)
         return dt
 
+    def rate_arrays(self) -> dict:
+        return {}
+
     def after_reinit(self, state) -> None:
         state.history["euler"] = True
 
 
-INTEGRATORS = {cls.name: cls for cls in (PredictorCorrector, Verlet)}
+INTEGRATORS = {cls.name: cls for cls in (PredictorCorrector, Verlet, PredictEvaluateCorrect)}

@@ -98,6 +98,8 @@ def save_checkpoint(sim: Simulation, path, extra: dict) -> None:
                 f["body_vel"] = st.body.vel.numpy()
             for name in REFLECTION_COUNTERS:
                 f[name] = getattr(sim.solver, name).numpy()
+            for name, arr in sim.integrator.rate_arrays().items():
+                f[name] = arr.numpy()
             f.attrs.update(time=st.time, step=st.step, dt_prev=st.dt_prev, history=json.dumps(st.history),
                            evaluations=sim.evaluations, extra=json.dumps(extra))
 
@@ -120,6 +122,8 @@ def load_checkpoint(sim: Simulation, path) -> dict:
         for name in REFLECTION_COUNTERS:
             if name in f:  # body_reflections is absent in checkpoints written before the body safeguard
                 getattr(sim.solver, name).assign(f[name][()])
+        for name, arr in sim.integrator.rate_arrays().items():
+            arr.assign(f[name][()])
         st.time = float(f.attrs["time"])
         st.step = int(f.attrs["step"])
         st.dt_prev = float(f.attrs["dt_prev"])

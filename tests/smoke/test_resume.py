@@ -40,15 +40,20 @@ def _series(path):
     return probes, bodies, frames, status
 
 
-@pytest.mark.parametrize("name,sets,exact", [
+@pytest.mark.parametrize("name,sets", [
     ("tank", ["numerics.resolution=20", "run.t_end=0.3", "run.frame_rate=50", "run.checkpoint_every=3",
-              "run.output_interval=0.05"], True),
-    ("wedge15", ["numerics.resolution=30", "parameters.after_impact=0.02", "run.checkpoint_every=10"], False),
+              "run.output_interval=0.05"]),
+    # exact with two threads: each thread sums the body force of its own slice in a fixed order
+    ("wedge15", ["numerics.resolution=30", "parameters.after_impact=0.02", "run.checkpoint_every=10"]),
+    # pec carries the last evaluation's rates from step to step: the checkpoint must too
+    ("wedge15", ["numerics.resolution=30", "parameters.after_impact=0.02", "run.checkpoint_every=10",
+                 "numerics.integrator=pec"]),
     # probe names out of alphabetical order: a resume once wrote each series under another's name
     ("dambreak", ["numerics.resolution=16", "run.t_end=0.6", "run.frame_rate=20", "run.checkpoint_every=3",
-                  "run.output_interval=0.05"], True),
+                  "run.output_interval=0.05"]),
 ])
-def test_resumed_run_matches_uninterrupted(tmp_path, monkeypatch, name, sets, exact):
+def test_resumed_run_matches_uninterrupted(tmp_path, monkeypatch, name, sets):
+    """Bit for bit: a resume restores everything a step depends on."""
     scene = load_scene_file(scene_path(name), sets)
     runner.run(scene, tmp_path / "full", progress=False)
     steps = _series(tmp_path / "full" / "run.h5")[0]["time"].size
@@ -63,13 +68,9 @@ def test_resumed_run_matches_uninterrupted(tmp_path, monkeypatch, name, sets, ex
     b_probes, b_bodies, b_frames, status = _series(tmp_path / "cut" / "run.h5")
     assert status == "completed"
     assert a_probes.keys() == b_probes.keys() and a_frames.keys() == b_frames.keys()
-    tol = dict(rtol=0, atol=0) if exact else dict(rtol=1e-4, atol=1e-3)  # float32 round-off (threaded atomics)
-    for k in a_probes:
-        np.testing.assert_allclose(b_probes[k], a_probes[k], **tol)
-    for k in a_bodies:
-        np.testing.assert_allclose(b_bodies[k], a_bodies[k], **tol)
-    for k in a_frames:
-        np.testing.assert_allclose(b_frames[k], a_frames[k], **({} if exact else dict(rtol=1e-4, atol=1e-5)))
+    for series, expected in ((b_probes, a_probes), (b_bodies, a_bodies), (b_frames, a_frames)):
+        for k in expected:
+            np.testing.assert_array_equal(series[k], expected[k])
     csv_rows = (tmp_path / "cut" / "probes.csv").read_text().splitlines()
     assert len(csv_rows) - 1 == a_probes["time"].size
     usd = tmp_path / "cut" / "run.usdc"

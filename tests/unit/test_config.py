@@ -15,7 +15,7 @@ def test_named_scenes_load():
 
 @pytest.mark.parametrize("override,fragment", [
     ("numerics.smoothing='cubic'", "'numerics.smoothing': 'cubic' is not allowed; choose one of: gaussian, wendland"),
-    ("numerics.integrator='euler'", "choose one of: predictor_corrector, verlet"),
+    ("numerics.integrator='euler'", "choose one of: predictor_corrector, verlet, pec"),
     ("numerics.cfl=2.0", "'numerics.cfl': 2.0 is out of range"),
     ("numerics.resolution=-5", "'numerics.resolution'"),
     ("fluid.sound_speed=0", "'fluid.sound_speed': 0.0 is out of range; allowed: > 0.0"),

@@ -22,7 +22,7 @@ def _run_tank(t_end, **over):
     return sim, np.array(samples)
 
 
-@pytest.mark.parametrize("integrator", ["predictor_corrector", "verlet"])
+@pytest.mark.parametrize("integrator", ["predictor_corrector", "verlet", "pec"])
 def test_still_tank_holds_hydrostatic_pressure(integrator):
     sim, s = _run_tank(0.6, numerics__integrator=integrator)
     H = sim.scene.fluid.depth
