@@ -55,11 +55,10 @@ def test_sensors_move_with_the_body():
             value = sim.sample_probes()[0]
             samples.append((sim.state.time, mon.last["position"][0].copy(), value))
     t0, pos0, p0 = samples[0]
-    t1, pos1, p1 = samples[-1]
+    t1, pos1, _ = samples[-1]
     # the body (and with it the sensor) moved down at 1 m/s
     assert pos1[1] - pos0[1] == pytest.approx(-(t1 - t0), rel=1e-3)
-    assert p0 == 0.0  # in the air before contact
-    assert p1 > 1000.0  # submerged by then: the water pushes on it
+    assert p0 == 0.0  # in the air before contact (what it reads once wet: test_physics_regression)
 
 
 @pytest.mark.parametrize("name", ["wedge15"])

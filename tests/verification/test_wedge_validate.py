@@ -1,9 +1,9 @@
 """`warpsph validate` on the wedge scenes, as a user runs it, at a coarse resolution: it scores the
 free drop against momentum theory and the modified Logvinovich model, and the constant-speed entry
-against Wagner, von Karman and the MLM, and writes metrics.json."""
+against Wagner, von Karman and the MLM, and writes metrics.json. These are smoke tests of the
+command; the physics bounds of the same quantities are in test_physics_regression.py."""
 import json
 
-import pytest
 from typer.testing import CliRunner
 
 from warpsph.cli import app
@@ -20,10 +20,6 @@ def test_validate_free_drop_reports_momentum_theory_and_mlm(tmp_path):
     # the MLM peaks lower and later than momentum theory with Wagner's wetted width
     assert fd["mlm"]["peak_deceleration_theory"] < fd["peak_deceleration_theory"]
     assert fd["mlm"]["t_peak_theory"] > fd["t_peak_theory"]
-    for scored in (fd, fd["mlm"]):
-        assert scored["peak_deceleration_sim"] > 0
-        assert scored["peak_deceleration_rel_error"] == pytest.approx(
-            scored["peak_deceleration_sim"] / scored["peak_deceleration_theory"] - 1)
 
 
 def test_validate_constant_speed_reports_mlm_force(tmp_path):
@@ -34,4 +30,3 @@ def test_validate_constant_speed_reports_mlm_force(tmp_path):
     cs = json.loads((out / "metrics.json").read_text())["constant_speed"]
     assert cs["force_coefficient_MLM"] == mlm_wedge(15.0).force_coefficient
     assert cs["force_coefficient_von_Karman"] < cs["force_coefficient_MLM"] < cs["force_coefficient_Wagner"]
-    assert cs["force_ratio_to_MLM"] == pytest.approx(cs["force_coefficient_measured"] / cs["force_coefficient_MLM"])
