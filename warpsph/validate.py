@@ -19,11 +19,50 @@ def _value(v, fmt="{:.3f}") -> str:
     return "-" if v is None else fmt.format(v)
 
 
-def _row(label, entry, fmt="{:.3f}"):
+def _deviation(entry) -> str:
+    """An entry's error as a reported row states it: a percentage, a difference or a bound."""
+    if entry.get("error_kind") == "bound":
+        return f"{_value(entry.get('simulated'))} against <= {entry['tolerance']:g}"
+    if entry.get("error") is None:
+        return "-"
+    return f"{entry['error']:+.0%}" if entry.get("error_kind") == "relative" else f"{entry['error']:+.3f}"
+
+
+class _Notes:
+    """The reasons of reported rows, numbered once each and listed as rows under the table. In
+    the check column they would squeeze the metric column to a few words a line in an
+    80-column terminal (the width of a pipe or a log), so a row names its note instead."""
+
+    def __init__(self):
+        self.reasons: list[str] = []
+
+    def number(self, reason: str) -> int:
+        if reason not in self.reasons:
+            self.reasons.append(reason)
+        return self.reasons.index(reason) + 1
+
+    def rows(self) -> list:
+        return [(f"note {k}: {reason}", "", "", "", "") for k, reason in enumerate(self.reasons, 1)]
+
+
+def _check(entry) -> str:
+    """pass / FAIL for a criterion, "reported" for an entry shown only with its deviation and reason."""
+    if entry.get("role") == "reported":
+        return "reported"
     ok = entry.get("pass")
-    return (label, _value(entry.get("reference"), fmt), _value(entry.get("simulated"), fmt),
-            _value(entry.get("error"), fmt) + (" (rel)" if entry.get("error_kind") == "relative" else ""),
-            "-" if ok is None else ("pass" if ok else "FAIL"))
+    return "-" if ok is None else ("pass" if ok else "FAIL")
+
+
+def _row(label, entry, fmt="{:.3f}", notes: _Notes | None = None):
+    """A table row of one metric entry; a reported entry's label gets its deviation and the
+    number of its reason's note (notes are needed for reported entries)."""
+    if entry.get("role") == "reported":
+        label = f"{label} (reported: {_deviation(entry)}, note {notes.number(entry['reason'])})"
+    bound = entry.get("error_kind") == "bound"
+    reference = f"<= {entry['tolerance']:g}" if bound else _value(entry.get("reference"), fmt)
+    error = "-" if bound else _value(entry.get("error"), fmt)
+    return (label, reference, _value(entry.get("simulated"), fmt),
+            error + (" (rel)" if entry.get("error_kind") == "relative" else ""), _check(entry))
 
 
 def validate_dambreak(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
@@ -31,8 +70,9 @@ def validate_dambreak(data: dict, run_dir: Path, plots: bool) -> tuple[dict, lis
 
     scene, p = data["attrs"]["scene"], data["probes"]
     H, g, rho = scene["fluid"]["depth"], scene["numerics"]["gravity"], scene["fluid"]["density"]
-    metrics = zhou_metrics(p["time"], p, H, rho, g, L=scene["fluid"]["width"], x_wall=scene["tank"]["length"])
-    rows = []
+    metrics = zhou_metrics(p["time"], p, H, rho, g, L=scene["fluid"]["width"], x_wall=scene["tank"]["length"],
+                           resolution_per_H=scene["numerics"]["resolution"] * H)
+    rows, notes = [], _Notes()
     sensors = [("sensor centred at 0.16 m", metrics)]
     if "sensor_top_at_016" in metrics:
         sensors.append(("sensor top at 0.16 m", metrics["sensor_top_at_016"]))
@@ -41,7 +81,7 @@ def validate_dambreak(data: dict, run_dir: Path, plots: bool) -> tuple[dict, lis
                            ("first_peak_Pstar", f"first peak P* ({block['simulated']['peak_Pstar_unfiltered']:.2f} raw)"),
                            ("plateau_mean_Pstar", "plateau mean P* (t* 3-5.5)")):
             for ref, entry in block[key].items():
-                rows.append(_row(f"{sensor}: {label} vs {ref}", entry))
+                rows.append(_row(f"{sensor}: {label} vs {ref}", entry, notes=notes))
     for label, summary in metrics["marrone2011_deltaSPH"].items():
         rows.append((f"delta-SPH {label} (Marrone 2011): first peak P* / plateau P*", "-",
                      f"{_value(summary.get('peak_Pstar'))} / {_value(summary.get('plateau_mean_Pstar'))}", "-", "-"))
@@ -53,10 +93,10 @@ def validate_dambreak(data: dict, run_dir: Path, plots: bool) -> tuple[dict, lis
     rows.append((f"sensor centred at 0.16 m: RMS P* vs Buchner (exp.) over t* {t0}-{t1}", "-",
                  _value(curve["vs_buchner2002"]), "-", "-"))
     for key, entry in metrics.get("decourcy2024_ISPH_profile", {}).items():
-        rows.append((f"{key} ({entry['y_over_H']:g} H) vs ISPH: mean P* over t* {t0}-{t1} "
-                     f"(RMS raw / {PEAK_FILTER:g} t* average)", _value(entry["mean_Pstar_isph"]),
-                     f"{_value(entry['mean_Pstar_simulated'])} ({_value(entry['rms_Pstar'])} / "
-                     f"{_value(entry['rms_Pstar_filtered'])})", "-", "-"))
+        where = f"{key} ({entry['y_over_H']:g} H) vs ISPH"
+        rows.append(_row(f"{where}: mean P* over t* {t0}-{t1}", entry["mean_check"], notes=notes))
+        rows.append(_row(f"{where}: RMS of the {PEAK_FILTER:g} t* averages (raw {_value(entry['rms_Pstar'])})",
+                         entry["rms_filtered_check"], notes=notes))
     for key, gauge in metrics.get("gauges", {}).items():
         for name, entry in gauge.items():
             if isinstance(entry, dict) and "simulated" in entry:
@@ -70,6 +110,11 @@ def validate_dambreak(data: dict, run_dir: Path, plots: bool) -> tuple[dict, lis
             metrics["martin_moyce"] = mm
         except ValueError as exc:  # n^2 = 1/2 has no Martin & Moyce data
             metrics["martin_moyce"] = {"skipped": str(exc)}
+    failed = [name for name, ok in metrics["criteria"].items() if not ok]
+    rows.append(("MARIN pass: first impact vs Buchner; ISPH mean at four heights, their RMS at 80 per H or finer"
+                 + (f" (failed: {', '.join(failed)})" if failed else ""), "-", "-", "-",
+                 "pass" if metrics["pass"] else "FAIL"))
+    rows += notes.rows()
     if plots:
         plot_zhou(p["time"], p, H, run_dir / "dambreak_zhou.png", rho, g)
         plot_isph_profile(p["time"], p, H, run_dir / "dambreak_isph.png", rho, g)
@@ -123,6 +168,10 @@ def _impact(body: dict, depth: float):
     return float(t[i - 1] + f * (t[i] - t[i - 1])), float(-(vy[i - 1] + f * (vy[i] - vy[i - 1])))
 
 
+def _ratio_text(ratio: float | None) -> str:
+    return "ratio -, no exchanged force" if ratio is None else f"ratio {ratio:.2f}"
+
+
 def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
     scene, probes = data["attrs"]["scene"], data["probes"]
     spec = scene["bodies"][0]
@@ -139,7 +188,7 @@ def validate_wedge(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
     metrics["force_pressure_integral_mean"] = float(f_p.mean())
     metrics["force_pressure_over_momentum"] = float(f_p.mean() / f_mx.mean()) if f_mx.mean() else None
     rows.append(("mean force 0-30 ms after impact: momentum exchange / pressure integral [N/m]", "-",
-                 f"{f_mx.mean():.0f} / {f_p.mean():.0f}", f"ratio {metrics['force_pressure_over_momentum']:.2f}", "-"))
+                 f"{f_mx.mean():.0f} / {f_p.mean():.0f}", _ratio_text(metrics["force_pressure_over_momentum"]), "-"))
     run = _WedgeRun(t, body, spec, probes, beta, beam, rho, g, t_imp, v_imp)
     if spec["motion"] == "free_drop":
         _score_free_drop(run, metrics, rows, run_dir / "free_drop.png" if plots else None)

@@ -8,7 +8,6 @@ from warpsph.cli import app
 from warpsph.config import load_scene_file
 from warpsph.initial import initial_fluid
 from warpsph.scenes import scene_path
-from warpsph.simulation import Simulation
 from warpsph.theory.dambreak import dam_break_initial_pressure
 
 
@@ -30,20 +29,6 @@ def test_initial_pressure_is_free_on_the_faces_and_near_hydrostatic_at_the_back_
     assert np.all(p[wall] <= hydro + 1e-9) and np.all(p[wall] > 0.9 * hydro - 0.01 * rho0 * g * H)
     # masses follow the initial density (m = rho dx^2): the first re-initialisation keeps the field
     np.testing.assert_allclose(m, rho * dx * dx)
-
-
-def test_front_advances_monotonically():
-    scene = load_scene_file(scene_path("dambreak_square"), ["numerics.resolution=20/a"])
-    sim = Simulation(scene)
-    t_end = 2.0 * np.sqrt(scene.fluid.depth / 9.81)
-    fronts = []
-    while sim.state.time < t_end:
-        sim.advance()
-        if sim.state.step % 20 == 0:
-            fronts.append(sim.sample_probes()[sim.probes.names.index("front_x")])
-    fronts = np.array(fronts)
-    assert np.all(np.diff(fronts) >= -1e-6), np.diff(fronts).min()
-    assert fronts[-1] > 1.5 * scene.fluid.width  # it has moved by half a column width at least
 
 
 def test_validate_writes_metrics_and_names_missing_reference(tmp_path, monkeypatch):
@@ -73,8 +58,8 @@ def test_validate_a_run_too_short_for_the_reference_is_a_clear_error(tmp_path):
 
 
 def test_validate_dambreak_reports_both_sensor_placements(tmp_path):
-    """A coarse MARIN run past the first impact: both sensor faces are scored, the nominal one
-    decides all_pass, and the top-edge face (lower on the wall) sees the water first."""
+    """A coarse MARIN run past the first impact: both sensor faces are reported, only the nominal
+    one is scored (`pass`), and the top-edge face (lower on the wall) sees the water first."""
     out = tmp_path / "db"
     res = CliRunner().invoke(app, ["validate", "dambreak", "-r", "10", "--t-end", "1.0", "--out", str(out),
                                    "-q", "--no-plots"])

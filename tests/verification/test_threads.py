@@ -8,7 +8,6 @@ colliding read-modify-writes are rare (none seen in 100 evaluations of the immer
 288 and 1 800 particles on cad36aa); the synthetic kernel below, all contention, loses 30-50 % of
 them through a shared row."""
 import numpy as np
-import pytest
 import warp as wp
 
 from sph_fixtures import tank_dict

@@ -68,9 +68,20 @@ PEAK_FILTER = 0.05
 # (2012, JCP 231:7057) and TrixiParticles.jl use against the same Buchner curve. Reported beside
 # the nominal sensor, never instead of it.
 SENSOR_TOP_AT_016 = "p_wall_016_top"
-TOL_IMPACT = 0.15  # absolute, in t*
-TOL_PEAK = 0.30  # relative
-TOL_PLATEAU = 0.15  # relative
+TOL_IMPACT = 0.15  # absolute, in t*: the first impact against Buchner is a criterion
+# Buchner's first peak and plateau at 0.16 m were criteria (+-30 %, +-15 %) until the issue's
+# owner decided (issue item 11) to report them instead: the converged incompressible delta-SPH of
+# De Courcy et al. (2024) gives a plateau of 0.35 at the centred height against the measured 0.54,
+# as warpsph does; only Marrone's delta-SPH curve and a face with its top edge at 0.16 m read the
+# experiment's value, so a miss there does not measure this solver's error. The wall-pressure
+# profile is scored against that ISPH at all four heights over DECOURCY_WINDOW instead: the mean
+# within 10 %, and the RMS of the PEAK_FILTER averages within 0.05 "at 80 per H". The filtered RMS
+# falls with resolution (0.07-0.12 at 40 per H, 0.02-0.05 at 80) while the mean does not, so the
+# RMS bound is a criterion at 80 per H and finer; a coarser run is reported against the same
+# bound, not failed by it. A caller that gives no resolution gets the bound as stated.
+TOL_ISPH_MEAN = 0.10  # relative
+TOL_ISPH_RMS_FILTERED = 0.05  # P*
+ISPH_RMS_RESOLUTION_PER_H = 80.0
 
 ZHOU_PRESSURE = "zhou1999_pressure_wall_y0.16m_openmps.csv"
 BUCHNER_P1 = "buchner2002_pressure_P1_y0.16m_trixi.csv"
@@ -296,19 +307,67 @@ def _impact_summary(t_star, p_star, t_gate) -> dict:
     }
 
 
-def _pressure_criteria(sim: dict, experiments: dict) -> dict:
-    """The three wall-pressure criteria of one simulated sensor against each experiment."""
-    criteria = {
-        "first_impact_tstar": ("first_impact_tstar", TOL_IMPACT, False),
-        "first_peak_Pstar": ("peak_Pstar", TOL_PEAK, True),
-        "plateau_mean_Pstar": ("plateau_mean_Pstar", TOL_PLATEAU, True),
-    }
-    out = {
-        key: {name: _compare(ref[metric], sim[metric], tol, relative) for name, ref in experiments.items()}
-        for key, (metric, tol, relative) in criteria.items()
-    }
-    out["all_pass"] = all(entry["pass"] for key in criteria for entry in out[key].values())
+# metric key in the result -> (key in _impact_summary, relative error?, tolerance as a criterion)
+SENSOR_METRICS = {
+    "first_impact_tstar": ("first_impact_tstar", False, TOL_IMPACT),
+    "first_peak_Pstar": ("peak_Pstar", True, None),
+    "plateau_mean_Pstar": ("plateau_mean_Pstar", True, None),
+}
+IMPACT_EXPERIMENT = "buchner2002"  # the first-impact criterion's reference
+TOP_EDGE_REASON = "the face's top edge at 0.16 m: a sensitivity to the sensor's placement, not a criterion"
+
+
+def _reported(entry: dict, reason: str) -> dict:
+    """An entry shown with its deviation and why it is not pass/fail; it never decides `pass`."""
+    return {**entry, "pass": None, "role": "reported", "reason": reason}
+
+
+def _sensor_scores(sim: dict, experiments: dict, reason_for: Callable[[str, str], str | None]) -> dict:
+    """SENSOR_METRICS of one simulated sensor against each experiment. reason_for(key, experiment)
+    is None where the entry is a criterion (only a metric with a tolerance can be one), else the
+    reason it is reported."""
+    out: dict = {}
+    for key, (metric, relative, tolerance) in SENSOR_METRICS.items():
+        out[key] = {}
+        for name, ref in experiments.items():
+            reason = reason_for(key, name)
+            if reason is None:
+                assert tolerance is not None, f"{key} has no tolerance to be a criterion with"
+                out[key][name] = {**_compare(ref[metric], sim[metric], tolerance, relative), "role": "criterion"}
+            else:
+                out[key][name] = _reported(_compare(ref[metric], sim[metric], None, relative), reason)
     return out
+
+
+def _centred_sensor_reasons(isph: dict) -> Callable[[str, str], str | None]:
+    """Why each entry of the nominal sensor but the first impact against Buchner is only reported;
+    `isph` is the converged ISPH's summary at the same height, quoted as the evidence."""
+    levels = {"first_peak_Pstar": ("first peak", "peak_Pstar"), "plateau_mean_Pstar": ("plateau", "plateau_mean_Pstar")}
+
+    def reason(key: str, experiment: str) -> str | None:
+        if key == "first_impact_tstar":
+            if experiment == IMPACT_EXPERIMENT:
+                return None
+            return "a second digitisation of the same experiment; the criterion uses Buchner's"
+        what, metric = levels[key]
+        return (f"the converged ISPH misses the experiment's {what} at the centred height too: "
+                f"it gives {isph[metric]:.2f}")
+
+    return reason
+
+
+def _criteria(result: dict) -> dict[str, bool]:
+    """The flags that decide `pass` (issue item 11): the first impact against Buchner, and at
+    each of the four ISPH heights the mean and (at 80 per H or finer) the filtered RMS. A sensor
+    missing from the run fails its criteria: the profile is scored at all four heights."""
+    flags = {f"first_impact_vs_{IMPACT_EXPERIMENT}": bool(result["first_impact_tstar"][IMPACT_EXPERIMENT]["pass"])}
+    profile = result["decourcy2024_ISPH_profile"]
+    for key in DECOURCY_SENSORS:
+        entry = profile.get(key)
+        flags[f"isph_mean_{key}"] = bool(entry and entry["mean_check"]["pass"])
+        if entry is None or entry["rms_filtered_check"]["role"] == "criterion":
+            flags[f"isph_rms_filtered_{key}"] = bool(entry and entry["rms_filtered_check"]["pass"])
+    return flags
 
 
 def marrone_curves() -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -365,28 +424,36 @@ def zhou_metrics(
     *,
     L: float | None = None,
     x_wall: float | None = None,
+    resolution_per_H: float | None = None,
 ) -> dict:
-    """Validation metrics of a MARIN dam-break run against Buchner (2002) and Zhou et al. (1999).
+    """Validation metrics of a MARIN dam-break run against Buchner (2002), Zhou et al. (1999) and
+    the converged ISPH of De Courcy et al. (2024).
 
     Args:
         time: sample times [s from release], increasing.
         probes: ``p_wall_016`` (required; pressure [Pa] on the impacted wall, sensor face centred
-            0.2667 H above the floor), optional ``p_wall_016_top`` (the face with its top edge
-            there, see SENSOR_TOP_AT_016), ``p_wall_058`` (0.9733 H, compared with Buchner's P2,
-            informational), ``gauge_x3713`` / ``gauge_x4542`` (water height [m] at x = 3.713 H / 4.542 H).
+            0.2667 H above the floor), ``p_wall_y006mm`` / ``p_wall_y030mm`` / ``p_wall_y060mm``
+            (the ISPH's lower sensors; a run without them fails their criteria), optional
+            ``p_wall_016_top`` (the face with its top edge there, see SENSOR_TOP_AT_016),
+            ``p_wall_058`` (0.9733 H, compared with Buchner's P2, informational), ``gauge_x3713`` /
+            ``gauge_x4542`` (water height [m] at x = 3.713 H / 4.542 H).
         H: column height [m]; rho, g: density and gravity used for P* = p / (rho g H).
         L, x_wall: column width and impacted-wall position [m] (default 2H and 5.366 H), used only
             for the physical earliest-arrival gate.
+        resolution_per_H: particles per H of the run; below 80 the bound on the filtered RMS is
+            reported, not applied (see TOL_IMPACT's comment); None applies it.
 
     Returns:
         JSON-serialisable dict: ``first_impact_tstar``, ``first_peak_Pstar``,
-        ``plateau_mean_Pstar`` (each keyed by reference, with reference/simulated/error/pass),
-        Marrone et al. (2011) delta-SPH and De Courcy et al. (2024) incompressible delta-SPH values
-        beside them, ``upper_sensor`` and ``gauges``
-        (informational), ``all_pass`` (every criterion met by the nominal sensor against both
-        experimental digitisations, Buchner and Zhou: they are two readings of one experiment)
-        and, with ``p_wall_016_top``, ``sensor_top_at_016``: the same criteria for that face.
-        Criteria: first impact within +-0.15 in t*, peak within +-30 %, plateau within +-15 %.
+        ``plateau_mean_Pstar`` of the nominal sensor (each keyed by experiment, with
+        reference/simulated/error, ``role`` "criterion" or "reported" and, if reported, the
+        ``reason``); ``decourcy2024_ISPH_profile`` (per sensor: mean over t* 2.5-5.5 and RMS, with
+        ``mean_check`` and ``rms_filtered_check``); ``criteria`` (name -> flag) and ``pass`` (all
+        of them). Criteria: first impact within +-0.15 in t* of Buchner's; at each ISPH height the
+        mean within 10 % and the RMS of the 0.05 t* averages <= 0.05 (at 80 per H). Reported
+        beside them: Buchner's and Zhou's peak and plateau, Marrone et al. (2011) and the ISPH
+        summaries at 0.16 m, ``sensor_top_at_016`` (with ``p_wall_016_top``), ``upper_sensor``
+        and ``gauges``.
     """
     if "p_wall_016" not in probes:
         raise KeyError("probes must contain 'p_wall_016' (wall pressure at 0.16 m, Pa)")
@@ -396,70 +463,96 @@ def zhou_metrics(
     scale = rho * g * H
     wall_gate = ritter_earliest_arrival(wall_over_H, L_over_H)
 
-    sim_p_star = np.asarray(probes["p_wall_016"], float) / scale
-    sim = _impact_summary(t_star, sim_p_star, wall_gate)
+    def p_star(key: str) -> np.ndarray:
+        return np.asarray(probes[key], float) / scale
+
+    sim = _impact_summary(t_star, p_star("p_wall_016"), wall_gate)
     experiments = {
         "buchner2002": _impact_summary(*reference_curve(BUCHNER_P1, "t_star", "P_star"), wall_gate),
         "zhou1999": _impact_summary(*reference_curve(ZHOU_PRESSURE, "t_star", "P_star"), wall_gate),
     }
+    isph_at_016 = _impact_summary(*reference_curve(DECOURCY_P4, "t_star", "P_star"), wall_gate)
     result: dict = {
         "inputs": {
             "H": H, "rho": rho, "g": g, "L_over_H": L_over_H, "x_wall_over_H": wall_over_H,
+            "resolution_per_H": resolution_per_H,
             "impact_threshold_Pstar": IMPACT_THRESHOLD, "earliest_arrival_gate_tstar": wall_gate,
             "peak_window_tstar": PEAK_WINDOW, "peak_filter_tstar": PEAK_FILTER, "plateau_tstar": list(PLATEAU),
+            "tolerance_first_impact_tstar": TOL_IMPACT, "tolerance_isph_mean_rel": TOL_ISPH_MEAN,
+            "bound_isph_rms_filtered_Pstar": TOL_ISPH_RMS_FILTERED,
+            "bound_isph_rms_applies_from_per_H": ISPH_RMS_RESOLUTION_PER_H,
         },
         "simulated": sim,
-        **_pressure_criteria(sim, experiments),
+        **_sensor_scores(sim, experiments, _centred_sensor_reasons(isph_at_016)),
     }
     result["first_peak_tstar"] = {name: ref["peak_tstar"] for name, ref in experiments.items()}
     if SENSOR_TOP_AT_016 in probes:
-        # The same criteria for the face whose top edge is at 0.16 m (Greco 2001; Adami et al. 2012).
-        sim_top = _impact_summary(t_star, np.asarray(probes[SENSOR_TOP_AT_016], float) / scale, wall_gate)
+        # The face whose top edge is at 0.16 m (Greco 2001; Adami et al. 2012): a sensitivity.
+        sim_top = _impact_summary(t_star, p_star(SENSOR_TOP_AT_016), wall_gate)
         result["sensor_top_at_016"] = {"probe": SENSOR_TOP_AT_016, "simulated": sim_top,
-                                       **_pressure_criteria(sim_top, experiments)}
+                                       **_sensor_scores(sim_top, experiments, lambda *_: TOP_EDGE_REASON)}
     result["marrone2011_deltaSPH"] = {
         label: _impact_summary(t, v, wall_gate) for label, (t, v) in marrone_curves().items()
     }
-    result["decourcy2024_ISPH_H400_y160mm"] = _impact_summary(*reference_curve(DECOURCY_P4, "t_star", "P_star"),
-                                                               wall_gate)
+    result["decourcy2024_ISPH_H400_y160mm"] = isph_at_016
     # informational: the nominal sensor's curve against the experiment, beside its RMS against the
     # converged numerical solution at the same height (in the profile below)
     result["centred_sensor_curve_rms_Pstar"] = {
         "window_tstar": list(DECOURCY_WINDOW),
-        "vs_buchner2002": _rms_difference(t_star, sim_p_star, *reference_curve(BUCHNER_P1, "t_star", "P_star"),
-                                          *DECOURCY_WINDOW),
+        "vs_buchner2002": _rms_difference(t_star, p_star("p_wall_016"),
+                                          *reference_curve(BUCHNER_P1, "t_star", "P_star"), *DECOURCY_WINDOW),
     }
     result["decourcy2024_ISPH_profile"] = {
-        key: _isph_sensor_metrics(t_star, np.asarray(probes[key], float) / scale, y_over_H, fname)
+        key: _isph_sensor_metrics(t_star, p_star(key), y_over_H, fname, resolution_per_H)
         for key, (y_over_H, fname) in DECOURCY_SENSORS.items()
         if key in probes
     }
     if "p_wall_058" in probes:
-        result["upper_sensor"] = _upper_sensor_metrics(t_star, np.asarray(probes["p_wall_058"], float) / scale)
+        result["upper_sensor"] = _upper_sensor_metrics(t_star, p_star("p_wall_058"))
     result["gauges"] = {
         key: _gauge_metrics(t_star, np.asarray(probes[key], float) / H, x, fname, L_over_H)
         for key, (x, fname) in ZHOU_GAUGES.items()
         if key in probes
     }
+    result["criteria"] = _criteria(result)
+    result["pass"] = all(result["criteria"].values())
     return _json_clean(result)
 
 
-def _isph_sensor_metrics(t_star, p_star, y_over_H: float, ref_file: str) -> dict:
-    """One far-wall sensor against De Courcy et al.'s ISPH at the same height (informational)."""
+def _isph_sensor_metrics(t_star, p_star, y_over_H: float, ref_file: str, resolution_per_H: float | None) -> dict:
+    """One far-wall sensor against De Courcy et al.'s ISPH at the same height: its mean (a
+    criterion) and its RMS, raw (informational) and of the PEAK_FILTER averages (bounded)."""
     t_ref, p_ref = reference_curve(ref_file, "t_star", "P_star")
     grid = _grid(*DECOURCY_WINDOW)
+    mean_isph = time_average(t_ref, p_ref, *DECOURCY_WINDOW)
+    mean_sim = time_average(t_star, p_star, *DECOURCY_WINDOW)
+    # both curves on the PEAK_FILTER average: without the weakly compressible run's acoustic
+    # ringing (period ~0.01-0.05 t*), which the incompressible reference does not have
+    rms_filtered = float(np.sqrt(np.mean((moving_average(t_star, p_star, PEAK_FILTER, grid)
+                                          - moving_average(t_ref, p_ref, PEAK_FILTER, grid)) ** 2)))
     return {
         "reference_file": ref_file,
         "y_over_H": y_over_H,
         "window_tstar": list(DECOURCY_WINDOW),
-        "mean_Pstar_isph": time_average(t_ref, p_ref, *DECOURCY_WINDOW),
-        "mean_Pstar_simulated": time_average(t_star, p_star, *DECOURCY_WINDOW),
+        "mean_Pstar_isph": mean_isph,
+        "mean_Pstar_simulated": mean_sim,
         "rms_Pstar": _rms_difference(t_star, p_star, t_ref, p_ref, *DECOURCY_WINDOW),
-        # both curves on the PEAK_FILTER average: without the weakly compressible run's acoustic
-        # ringing (period ~0.01-0.05 t*), which the incompressible reference does not have
-        "rms_Pstar_filtered": float(np.sqrt(np.mean((moving_average(t_star, p_star, PEAK_FILTER, grid)
-                                                     - moving_average(t_ref, p_ref, PEAK_FILTER, grid)) ** 2))),
+        "rms_Pstar_filtered": rms_filtered,
+        "mean_check": {**_compare(mean_isph, mean_sim, TOL_ISPH_MEAN, relative=True), "role": "criterion"},
+        "rms_filtered_check": _rms_bound_check(rms_filtered, resolution_per_H),
     }
+
+
+def _rms_bound_check(rms: float, resolution_per_H: float | None) -> dict:
+    """The filtered RMS against its bound: a criterion at ISPH_RMS_RESOLUTION_PER_H or finer,
+    reported against the same bound below it (the RMS falls with resolution)."""
+    within = bool(math.isfinite(rms) and rms <= TOL_ISPH_RMS_FILTERED)
+    entry = {"reference": None, "simulated": rms, "error": None, "error_kind": "bound",
+             "tolerance": TOL_ISPH_RMS_FILTERED, "within_bound": within, "pass": within, "role": "criterion"}
+    if resolution_per_H is not None and resolution_per_H < ISPH_RMS_RESOLUTION_PER_H * (1 - 1e-9):
+        return _reported(entry, f"at {resolution_per_H:g} per H; the bound is stated at "
+                                f"{ISPH_RMS_RESOLUTION_PER_H:g} per H and the RMS falls with resolution")
+    return entry
 
 
 def _upper_sensor_metrics(t_star, p_star) -> dict:
