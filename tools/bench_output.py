@@ -43,7 +43,7 @@ def main(argv=None):
             if reference is None:
                 reference = probes
             diff = max(float(np.max(np.abs(probes[k] - reference[k]))) for k in probes if k != "time") if probes else 0.0
-            files = sum(p.stat().st_size for p in out.iterdir())
+            files = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())  # frames/ included
             row = {"scene": args.scene, "output": label, "frame_rate": scene.run.frame_rate, "particles": result.particle_count,
                    "steps": result.steps, "wall_s": round(result.wall_time_s, 2),
                    "particle_steps_per_s": round(result.particle_steps_per_s), "files_MB": round(files / 1e6, 2),
