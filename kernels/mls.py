@@ -22,7 +22,7 @@ MLS_MIN_DETERMINANT = wp.constant(2.5e-4)
 
 @functools.cache
 def mls_density_kernel(smoothing):
-    w = smoothing.w
+    w2 = smoothing.w2  # W from r^2: no square root for the Gaussian
 
     @wp.kernel(module="unique")
     def mls_density(nb: NeighbourSet, h: float, radius: float,
@@ -39,7 +39,7 @@ def mls_density_kernel(smoothing):
             r_ab = planar(xa - nb.x[b])
             r2 = wp.dot(r_ab, r_ab)
             if r2 < radius2:
-                w_ab = wp.static(w)(wp.sqrt(r2), h)
+                w_ab = wp.static(w2)(r2, h)
                 p = wp.vec3(1.0, r_ab[0] * inv_h, r_ab[1] * inv_h)
                 m_b = nb.m[b]
                 moment += (w_ab * m_b / nb.rho[b]) * wp.outer(p, p)

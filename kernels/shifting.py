@@ -36,7 +36,7 @@ FREE_SURFACE_DIV_R = wp.constant(1.5)
 
 @functools.cache
 def shifting_kernel(smoothing):
-    w_dw = smoothing.w_dw
+    w2, grad_factor = smoothing.w2, smoothing.grad_factor  # from r^2, as in the rates kernel
 
     @wp.kernel(module="unique")
     def shift_particles(nb: NeighbourSet, h: float, radius: float, w_dx: float, coefficient: float, dt: float,
@@ -58,10 +58,8 @@ def shifting_kernel(smoothing):
             r_ab = planar(xa - nb.x[b])
             r2 = wp.dot(r_ab, r_ab)
             if r2 < radius2 and b != a:
-                r = wp.sqrt(r2)
-                w_and_dw = wp.static(w_dw)(r, h)
-                volume_grad_w = r_ab * (nb.m[b] / nb.rho[b] * w_and_dw[1] / r)
-                ratio = w_and_dw[0] / w_dx
+                volume_grad_w = r_ab * (nb.m[b] / nb.rho[b] * wp.static(grad_factor)(r2, h))
+                ratio = wp.static(w2)(r2, h) / w_dx
                 gradient += (1.0 + ANTI_CLUMPING_R * ratio * ratio * ratio * ratio) * volume_grad_w
                 inward += volume_grad_w
                 div_r -= wp.dot(r_ab, volume_grad_w)

@@ -26,6 +26,29 @@ def _eval(sm, r, h):
 
 
 @pytest.mark.parametrize("name", ["gaussian", "wendland"])
+def test_forms_of_r_squared_match_the_functions_of_r(name):
+    """The pair loops' W(r^2) and (dW/dr)/r from r^2 are W and dW/dr divided by r, to float32
+    round-off, inside the support and zero beyond it."""
+    sm = SMOOTHING_FUNCTIONS[name]
+
+    @wp.kernel(module="unique")
+    def evaluate(r: wp.array(dtype=float), h: float, w: wp.array(dtype=float), g: wp.array(dtype=float)):
+        i = wp.tid()
+        w[i] = wp.static(sm.w2)(r[i] * r[i], h)
+        g[i] = wp.static(sm.grad_factor)(r[i] * r[i], h)
+
+    h = 0.013
+    r = np.linspace(0.05 * h, 1.1 * sm.support * h, 200)
+    w2, grad = wp.zeros(len(r), dtype=float), wp.zeros(len(r), dtype=float)
+    wp.launch(evaluate, dim=len(r), inputs=[wp.array(r.astype(np.float32), dtype=float), h, w2, grad])
+    w, dw = _eval(sm, r, h)
+    r32 = r.astype(np.float32).astype(np.float64)
+    np.testing.assert_allclose(w2.numpy(), w, rtol=2e-5, atol=1e-6 * w.max())
+    np.testing.assert_allclose(grad.numpy(), dw / r32, rtol=2e-5, atol=1e-6 * np.abs(dw / r32).max())
+    assert np.all(grad.numpy()[r >= sm.support * h] == 0.0) and np.all(w2.numpy()[r >= sm.support * h] == 0.0)
+
+
+@pytest.mark.parametrize("name", ["gaussian", "wendland"])
 def test_combined_value_and_derivative_match_the_separate_functions(name):
     sm = SMOOTHING_FUNCTIONS[name]
 
