@@ -23,8 +23,6 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import platform
-import subprocess
 import sys
 import time
 from dataclasses import dataclass
@@ -32,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tables import write_table
+from tables import cpu_model, write_table
 from warpsph.bodies import inside_polygon
 from warpsph.config import load_scene_file
 from warpsph.initial import eos_hydrostatic_pressure
@@ -289,16 +287,6 @@ def run_case(case: Case, cpu: str) -> dict:
 # ----------------------------------------------------------------------------------------------
 # Table
 # ----------------------------------------------------------------------------------------------
-def cpu_model() -> str:
-    """`lscpu`'s model name (platform.processor() where lscpu is missing)."""
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return platform.processor() or "unknown"
-    names = [line.split(":", 1)[1].strip() for line in out.splitlines() if line.startswith("Model name")]
-    return names[0] if names else platform.processor() or "unknown"
-
-
 def merged_rows(new_rows: list[dict], stem: Path) -> list[dict]:
     """The existing table's rows with those of the cases just run replaced or added, in CASES order."""
     old = []

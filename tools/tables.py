@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import csv
+import platform
+import subprocess
 from pathlib import Path
 
 
@@ -57,3 +59,13 @@ def update_table(rows: list[dict], path: Path, key: tuple[str, ...]) -> None:
         w.writeheader()
         w.writerows({k: r.get(k, "") for k in columns} for r in table)
     print(f"updated {path} ({len(rows)} rows of {len(table)})")
+
+
+def cpu_model() -> str:
+    """`lscpu`'s model name (platform.processor() where lscpu is missing)."""
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return platform.processor() or "unknown"
+    names = [line.split(":", 1)[1].strip() for line in out.splitlines() if line.startswith("Model name")]
+    return names[0] if names else platform.processor() or "unknown"
