@@ -37,16 +37,6 @@ def gaussian_dw(r: float, h: float) -> float:
 
 
 @wp.func
-def gaussian_w_dw(r: float, h: float) -> wp.vec2:
-    """(W, dW/dr) of eq. 4 from one exponential, for passes that need both."""
-    q = r / h
-    if q >= 3.0:
-        return wp.vec2(0.0, 0.0)
-    e = wp.exp(-q * q)
-    return wp.vec2((e - GAUSSIAN_EXP9) * GAUSSIAN_NORM / (h * h), -2.0 * q * e * GAUSSIAN_NORM / (h * h * h))
-
-
-@wp.func
 def gaussian_grad_factor(r2: float, h: float) -> float:
     """(dW/dr) / r of eq. 4 from r^2: -2 exp(-q^2) / (pi h^4 (1 - 10 exp(-9))). The pair loops
     form grad_a W_ab = r_ab (dW/dr) / r with it, without a square root or a division."""
@@ -87,11 +77,6 @@ def wendland_dw(r: float, h: float) -> float:
 
 
 @wp.func
-def wendland_w_dw(r: float, h: float) -> wp.vec2:
-    return wp.vec2(wendland_w(r, h), wendland_dw(r, h))
-
-
-@wp.func
 def wendland_grad_factor(r2: float, h: float) -> float:
     """(dW/dr) / r of Wendland C2: -35 (1 - q/2)^3 / (4 pi h^4) (no division by r)."""
     q = wp.sqrt(r2) / h
@@ -111,13 +96,12 @@ class Smoothing:
     name: str
     w: object  # wp.func (r, h) -> W
     dw: object  # wp.func (r, h) -> dW/dr
-    w_dw: object  # wp.func (r, h) -> vec2(W, dW/dr)
     support: float  # support radius / h
     grad_factor: object  # wp.func (r^2, h) -> (dW/dr) / r
     w2: object  # wp.func (r^2, h) -> W
 
 
 SMOOTHING_FUNCTIONS = {
-    "gaussian": Smoothing("gaussian", gaussian_w, gaussian_dw, gaussian_w_dw, 3.0, gaussian_grad_factor, gaussian_w2),
-    "wendland": Smoothing("wendland", wendland_w, wendland_dw, wendland_w_dw, 2.0, wendland_grad_factor, wendland_w2),
+    "gaussian": Smoothing("gaussian", gaussian_w, gaussian_dw, 3.0, gaussian_grad_factor, gaussian_w2),
+    "wendland": Smoothing("wendland", wendland_w, wendland_dw, 2.0, wendland_grad_factor, wendland_w2),
 }

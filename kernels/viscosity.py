@@ -48,7 +48,7 @@ def no_slip_ghost_velocity(
 @functools.cache
 def laminar_viscosity_kernel(smoothing, no_slip: bool):
     """Adds the viscous acceleration to `accel` (after the continuity-momentum pass)."""
-    dw = smoothing.dw
+    grad_factor = smoothing.grad_factor  # (dW/dr)/r from r^2, as in the rates kernel
 
     @wp.kernel(module="unique")
     def laminar_viscosity(
@@ -77,13 +77,12 @@ def laminar_viscosity_kernel(smoothing, no_slip: bool):
             r2 = wp.dot(r_ab, r_ab)
             owner = nb.owner[b]
             if r2 < radius2 and b != a and (owner == OWNER_FLUID or owner == OWNER_WALL):
-                r = wp.sqrt(r2)
                 vb = nb.v[b]
                 if wp.static(no_slip):
                     if owner == OWNER_WALL:
                         vb = no_slip_ghost_velocity(planar(nb.x[b]), vb, plane_point, plane_normal, plane_no_slip)
-                # r . grad W = r dW/dr
-                coef = nb.m[b] * nu * (inv_rho_a + 1.0 / nb.rho[b]) * r * wp.static(dw)(r, h) / (r2 + eps_h2)
+                # r . grad W = r dW/dr = r^2 (dW/dr)/r
+                coef = nb.m[b] * nu * (inv_rho_a + 1.0 / nb.rho[b]) * r2 * wp.static(grad_factor)(r2, h) / (r2 + eps_h2)
                 acc += coef * (va - vb)
         accel[a] = accel[a] + acc
 

@@ -48,24 +48,6 @@ def test_forms_of_r_squared_match_the_functions_of_r(name):
     assert np.all(grad.numpy()[r >= sm.support * h] == 0.0) and np.all(w2.numpy()[r >= sm.support * h] == 0.0)
 
 
-@pytest.mark.parametrize("name", ["gaussian", "wendland"])
-def test_combined_value_and_derivative_match_the_separate_functions(name):
-    sm = SMOOTHING_FUNCTIONS[name]
-
-    @wp.kernel(module="unique")
-    def evaluate(r: wp.array(dtype=float), h: float, out: wp.array(dtype=wp.vec2)):
-        i = wp.tid()
-        out[i] = wp.static(sm.w_dw)(r[i], h)
-
-    h = 0.013
-    r = np.linspace(0.0, 1.1 * sm.support * h, 200)
-    out = wp.zeros(len(r), dtype=wp.vec2)
-    wp.launch(evaluate, dim=len(r), inputs=[wp.array(r.astype(np.float32), dtype=float), h, out])
-    w, dw = _eval(sm, r, h)
-    np.testing.assert_allclose(out.numpy()[:, 0], w, rtol=1e-6, atol=1e-6 * w.max())
-    np.testing.assert_allclose(out.numpy()[:, 1], dw, rtol=1e-6, atol=1e-6 * np.abs(dw).max())
-
-
 def gaussian_reference(r, h):
     q = r / h
     return np.where(q < 3, (np.exp(-q * q) - math.exp(-9)) / (math.pi * h * h * (1 - 10 * math.exp(-9))), 0.0)
