@@ -139,7 +139,8 @@ class TankProbes:
 
     def __init__(self, sim, probe_drift: bool):
         self.probe_drift = probe_drift
-        self.samples = [(sim.state.time, *sim.sample_probes())]
+        values = sim.sample_probes()
+        self.samples = [(sim.probe_time, *values)]
         scene, f = sim.scene, sim.scene.fluid
         self.names = [p.name for p in scene.probes]
         # the model's own hydrostatic pressure, the state the tank starts in and must keep
@@ -150,7 +151,8 @@ class TankProbes:
         pass
 
     def at_check(self, sim) -> None:
-        self.samples.append((sim.state.time, *sim.sample_probes()))
+        values = sim.sample_probes()
+        self.samples.append((sim.probe_time, *values))
 
     def figures(self, sim) -> tuple[dict, list[str]]:
         s = np.array(self.samples)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import warp as wp
 
 from .bodies import BodyState
+from .state import State
 from .kernels import bodies as body_kernels
 from .kernels import integrate
 
@@ -66,6 +67,10 @@ class PredictorCorrector:
     def after_reinit(self, state) -> None:
         pass
 
+    def probe_state(self, state):
+        """(state to sample, its time, whether its last neighbour build is still valid)."""
+        return state, state.time, False
+
 
 class PredictEvaluateCorrect(PredictorCorrector):
     name = "pec"
@@ -84,9 +89,24 @@ class PredictEvaluateCorrect(PredictorCorrector):
             super()._start_rates(state)
             state.history["has_rates"] = True
 
+    def step(self, state) -> float:
+        dt = super().step(state)
+        self._mid_time = state.time + 0.5 * dt  # the clock advances after the step
+        return dt
+
+    def probe_state(self, state):
+        """The mid-point y* of the last step, at t + dt/2: the only state pec evaluates, so its
+        probes cost no neighbour build of their own (and the wall pressure the sensors read, from
+        that evaluation, belongs to the same instant). Before the first step: the state itself."""
+        mid = getattr(self, "_mid_time", None)
+        if mid is None:
+            return state, state.time, False
+        return State(x=self.x_half, v=self.v_half, rho=self.rho_half, body=self.body_half, time=mid), mid, True
+
 
 class Verlet:
     name = "verlet"
+    probe_state = PredictorCorrector.probe_state
     evaluations_per_step = 1
     needs_history = True
 

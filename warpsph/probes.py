@@ -50,19 +50,20 @@ class ProbeSet:
     def __len__(self):
         return len(self.names)
 
-    def sample(self, solver, state) -> np.ndarray:
-        """One sample of every probe for the current state (the neighbour set is rebuilt from it)."""
+    def sample(self, solver, state, unchanged: bool = False) -> np.ndarray:
+        """One sample of every probe for the given state (the neighbour set is built from it, or
+        kept where the last build was of this state and it is `unchanged` since)."""
         m = self.model
         out = np.zeros(len(self.names))
         if not self.builds_neighbours:
             return out
-        solver.build_neighbours(state.x, state.v, state.rho, state.body)
+        nb = solver.neighbours_of(state, unchanged)
         if self.bodies is not None:
-            sensors = self.bodies.sample(solver, state)
+            sensors = self.bodies.sample(solver, nb, state)
             out[len(self.names) - len(sensors):] = sensors
         if self._points is not None:
             wp.launch(self._shepard, dim=self._points.shape[0],
-                      inputs=[solver.nb, self._points, m.h, m.radius, self._pressure_out, self._coverage_out],
+                      inputs=[nb, self._points, m.h, m.radius, self._pressure_out, self._coverage_out],
                       device=m.device)
             values = self._pressure_out.numpy()
             for i, a, b in self._pressure_slices:
@@ -70,16 +71,16 @@ class ProbeSet:
         if self._gauge_x is not None:
             self._gauge_out.zero_()
             wp.launch(probe_kernels.wave_gauge_height, dim=solver.n_fluid,
-                      inputs=[state.x, solver.nb.m, state.rho, self._gauge_x, m.h, self._gauge_out],
+                      inputs=[state.x, nb.m, state.rho, self._gauge_x, m.h, self._gauge_out],
                       device=m.device)
             values = self._gauge_out.numpy()
             for k, (i, _x) in enumerate(self._gauges):
                 out[i] = values[k]
         for i, kind in self._extremes:
-            out[i] = self._extreme(solver, kind)
+            out[i] = self._extreme(nb, solver.n_fluid, kind)
         return out
 
-    def _extreme(self, solver, kind: str) -> float:
+    def _extreme(self, nb, n_fluid: int, kind: str) -> float:
         m = self.model
         band = m.radius  # a floor (or wall) band one support radius thick
         big = 1.0e30
@@ -88,8 +89,8 @@ class ProbeSet:
         else:  # column_height: the highest water at the left wall
             lo, hi, axis = wp.vec2(-big, -big), wp.vec2(band, big), 1
         self._extreme_out.fill_(-big)
-        wp.launch(probe_kernels.connected_extreme, dim=solver.n_fluid,
-                  inputs=[solver.nb, lo, hi, axis, 1.5 * m.dx, self._extreme_out], device=m.device)
+        wp.launch(probe_kernels.connected_extreme, dim=n_fluid,
+                  inputs=[nb, lo, hi, axis, 1.5 * m.dx, self._extreme_out], device=m.device)
         value = float(self._extreme_out.numpy()[0])
         # a particle centre sits dx/2 inside the edge of the water it represents
         return value + 0.5 * m.dx if value > -big else float("nan")
@@ -164,10 +165,10 @@ class BodyMonitor:
         self._shepard = probe_kernels.shepard_pressure_kernel(model.smoothing)
         self.last = None
 
-    def wall_pressure(self, solver) -> np.ndarray:
+    def wall_pressure(self, loads: dict) -> np.ndarray:
         """Pressure of every wall bin from the force the fluid exchanged with the ghosts there in
         the last evaluation: p = -F_bin . n / bin width. Its integral is the body force."""
-        f = solver.wall_force.numpy().astype(np.float64)
+        f = loads["wall_force"].numpy().astype(np.float64)
         return -np.einsum("ij,ij->i", f, self.bin_normal) / self.model.dx
 
     def sensor_pressure(self, bins: np.ndarray) -> np.ndarray:
@@ -178,7 +179,7 @@ class BodyMonitor:
             out[i] = np.interp(s, self.bin_s[a:a + n], bins[a:a + n])
         return out
 
-    def sample(self, solver, state) -> np.ndarray:
+    def sample(self, solver, nb, state) -> np.ndarray:
         """Sensor pressures (wall pressure from the exchanged force); the body record of the same
         instant, with the Shepard-interpolated face pressure and its integral as the cross-check,
         is kept in self.last."""
@@ -188,7 +189,7 @@ class BodyMonitor:
         pts = np.zeros((len(face_world), 3), dtype=np.float32)
         pts[:, :2] = face_world
         self._points.assign(pts)
-        wp.launch(self._shepard, dim=len(face_world), inputs=[solver.nb, self._points, m.h, m.radius,
+        wp.launch(self._shepard, dim=len(face_world), inputs=[nb, self._points, m.h, m.radius,
                                                                 self._pressure, self._coverage], device=m.device)
         face_p = self._pressure.numpy().astype(np.float64)
         # pressure integral F = -sum p n ds over the faces inside the domain (x >= 0 with a symmetry
@@ -201,13 +202,14 @@ class BodyMonitor:
         if m.scene.tank.symmetric:
             f_pressure[:, 0] = 0.0
             f_pressure[:, 1] *= m.force_factor[1]
-        bins = self.wall_pressure(solver)
+        loads = solver.body_loads()
+        bins = self.wall_pressure(loads)
         self.last = {
             "wall_pressure": bins,
             "position": pos,
             "velocity": state.body.vel.numpy().astype(np.float64),
-            "acceleration": solver.body_accel.numpy().astype(np.float64),
-            "force": solver.body_force_total.numpy().astype(np.float64),
+            "acceleration": loads["accel"].numpy().astype(np.float64),
+            "force": loads["force"].numpy().astype(np.float64),
             "force_pressure": f_pressure,
             "face_pressure": face_p,
         }

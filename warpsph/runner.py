@@ -211,8 +211,8 @@ class _Outputs:
 
     def sample(self) -> None:
         sim = self.sim
-        self.times.append(sim.state.time)
         self.values.append(sim.sample_probes())
+        self.times.append(sim.probe_time)
         if self.monitor is not None:
             self.body_records.append(self.monitor.last)
 

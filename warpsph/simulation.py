@@ -31,6 +31,7 @@ class Simulation:
         self.reinit_every = scene.numerics.reinit_every
         self.shepard_fallbacks = 0
         self.evaluations = 0
+        self.probe_time = self.state.time
 
     def advance(self) -> float:
         """One time step (and, every `reinit_every` steps, an MLS density re-initialisation)."""
@@ -53,12 +54,15 @@ class Simulation:
         return dt
 
     def sample_probes(self):
-        """Probe values of the current state. The neighbour set built for them is kept for the
-        first evaluation of the next advance(): between the two, change the state only through
-        advance() (assigning to the state arrays in between would leave that evaluation a stale set)."""
-        values = self.probes.sample(self.solver, self.state)
-        if self.probes.builds_neighbours:
-            self.solver.reuse_neighbours_once()
+        """Probe values of the state the integrator offers (`probe_state`: the current state, or
+        pec's mid-point, whose neighbour set its evaluation built); their time is left in
+        self.probe_time. A set built here from the current state is kept for the first evaluation
+        of the next advance(): between the two, change the state only through advance()
+        (assigning to the state arrays in between would leave that evaluation a stale set)."""
+        state, self.probe_time, unchanged = self.integrator.probe_state(self.state)
+        values = self.probes.sample(self.solver, state, unchanged)
+        if state is self.state and self.probes.builds_neighbours:
+            self.solver.neighbours.reuse_once()
         return values
 
     def check_health(self) -> dict:

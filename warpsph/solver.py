@@ -1,8 +1,8 @@
-"""The SPH right-hand side assembled from a scene: neighbour set, ghosts, rates, re-initialisation.
+"""The SPH right-hand side assembled from a scene: rates, re-initialisation, shifting, safeguards.
 
-One evaluation: fluid state -> neighbour set (fluid copy + ghosts) -> HashGrid -> one fused pass
-for the density rate and acceleration (plus a laminar-viscosity pass where the scene has a
-physical viscosity). Each physics term has a thin launcher here beside the kernel it runs; terms
+One evaluation: fluid state -> neighbour set (warpsph/neighbours.py: fluid copy + ghosts +
+HashGrid) -> one fused pass for the density rate and acceleration (plus a laminar-viscosity pass
+where the scene has a physical viscosity). Each physics term has a thin launcher here beside the kernel it runs; terms
 a scene does not use are not compiled in (artificial viscosity, density diffusion) or never
 launched (walls, laminar viscosity, shifting, re-initialisation).
 """
@@ -15,11 +15,11 @@ import warp as wp
 
 from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
-from .kernels import gather, ghosts, mls, rates, reduce, shifting, viscosity
-from .kernels.neighbours import OWNER_FLUID, NeighbourSet
+from .kernels import ghosts, mls, rates, reduce, shifting, viscosity
+from .kernels.neighbours import NeighbourSet
 from .model import Model
+from .neighbours import NeighbourPipeline, Walls
 
-GHOST_GROWTH = 1.5
 REFLECTION_COUNTERS = ("wall_reflections", "body_reflections")
 
 
@@ -40,16 +40,13 @@ class Solver:
         self.has_walls = len(model.plane_point) > 0
         self.has_bodies = model.bodies is not None
         self.n_bodies = len(model.bodies.names) if self.has_bodies else 0
-        hydrostatic = model.scene.numerics.ghost_pressure == "hydrostatic"
         self.rates_kernel = rates.continuity_momentum_kernel(sm, model.artificial_viscosity,
                                                              body_coupling=self.has_bodies,
                                                              diffusion=model.scene.numerics.delta > 0.0)
-        self.wall_ghost_kernel = ghosts.wall_ghost_kernel(hydrostatic)
         self.body_faces = empty_faces(dev)
         self.wall_force = wp.zeros(1, dtype=wp.vec2, device=dev)
         self.no_body_pos = wp.zeros(1, dtype=wp.vec2, device=dev)
         if self.has_bodies:
-            self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic)
             self.body_faces = device_faces(model.bodies, dev, bin_width=model.dx)
             self.wall_force = wp.zeros(face_bins(model.bodies, model.dx)[2], dtype=wp.vec2, device=dev)
             self.body_motion = wp.array(model.bodies.motion, dtype=int, device=dev)
@@ -68,14 +65,8 @@ class Solver:
             self.shifting_kernel = shifting.shifting_kernel(sm)
             self.w_at_dx = float(sm.w(model.dx, model.h))  # the anti-clumping reference W(dx)
 
-        self.grid = wp.HashGrid(*model.grid_dims, device=dev)
-        self.plane_point = wp.array(model.plane_point, dtype=wp.vec2, device=dev)
-        self.plane_normal = wp.array(model.plane_normal, dtype=wp.vec2, device=dev)
-        self.corner_first = wp.array(model.corners[:, 0].copy(), dtype=int, device=dev)
-        self.corner_second = wp.array(model.corners[:, 1].copy(), dtype=int, device=dev)
-        self.plane_no_slip = wp.array(model.plane_no_slip, dtype=int, device=dev)
-        self.ghost_counter = wp.zeros(1, dtype=int, device=dev)
-        self.n_ghost = 0
+        self.walls = Walls.of(model)
+        self.neighbours = NeighbourPipeline(model, self.walls, self.body_faces)
 
         self.drho_dt = wp.zeros(n, dtype=float, device=dev)
         self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)
@@ -98,97 +89,22 @@ class Solver:
         self.wall_reflections = wp.zeros(1, dtype=int, device=dev)
         self.body_reflections = wp.zeros(1, dtype=int, device=dev)
 
-        self._allocate_neighbours(self._ghost_estimate())
-        self._last_build = (None, None, None, None)
-        self._reuse_next_build = False
-        self.neighbour_builds = 0
+    # -- what the probes read --------------------------------------------------------------------
+    @property
+    def nb(self) -> NeighbourSet:
+        """The current neighbour set (fluid first, then ghosts)."""
+        return self.neighbours.nb
 
-    # -- neighbour set --------------------------------------------------------------------------
-    def _ghost_estimate(self) -> int:
-        m = self.model
-        layers = int(np.ceil(m.radius / m.dx)) + 1
-        perimeter = 2 * (m.scene.tank.length + m.scene.tank.height)
-        if m.bodies is not None:
-            perimeter += sum(float(np.linalg.norm(np.roll(v, -1, 0) - v, axis=1).sum()) for v in m.bodies.vertices)
-        return int(GHOST_GROWTH * (perimeter / m.dx * layers + 4 * layers * layers)) + 64
+    def neighbours_of(self, state, unchanged: bool = False) -> NeighbourSet:
+        """The neighbour set of a state, built, or kept where the last build was of the same arrays
+        and they are `unchanged` since (see also NeighbourPipeline.reuse_once)."""
+        return self.neighbours.build(state.x, state.v, state.rho, state.body, unchanged=unchanged)
 
-    def _allocate_neighbours(self, ghost_capacity: int):
-        m, dev, n = self.model, self.model.device, self.n_fluid
-        total = n + ghost_capacity
-        self.ghost_capacity = ghost_capacity
-        nb = NeighbourSet()
-        nb.grid = self.grid.id
-        nb.x = wp.zeros(total, dtype=wp.vec3, device=dev)
-        nb.v = wp.zeros(total, dtype=wp.vec2, device=dev)
-        nb.rho = wp.zeros(total, dtype=float, device=dev)
-        nb.p = wp.zeros(total, dtype=float, device=dev)
-        nb.p_over_rho2 = wp.zeros(total, dtype=float, device=dev)
-        nb.c = wp.zeros(total, dtype=float, device=dev)
-        masses = np.zeros(total, dtype=np.float32)
-        masses[:n] = m.mass
-        nb.m = wp.array(masses, dtype=float, device=dev)
-        owner = np.full(total, int(OWNER_FLUID), dtype=np.int32)
-        nb.owner = wp.array(owner, dtype=int, device=dev)
-        nb.face = wp.full(total, -1, dtype=int, device=dev)
-        self.nb = nb
-
-    def build_neighbours(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None) -> None:
-        """Copy the fluid into the neighbour set, add the ghosts (bodies first, then walls, which
-        also image the body ghosts), rebuild the HashGrid."""
-        key = (x, v, rho, body)
-        reuse, self._reuse_next_build = self._reuse_next_build, False
-        if reuse and all(a is b for a, b in zip(key, self._last_build)):
-            return
-        self._last_build = key
-        self.neighbour_builds += 1
-        m = self.model
-        wp.launch(gather.gather_fluid, dim=self.n_fluid, inputs=[x, v, rho, m.eos, self.nb], device=m.device)
-        while True:
-            n_body = self._mirror_bodies(body) if self.has_bodies else 0
-            n_wall = self._mirror_walls(n_body) if self.has_walls else 0
-            if n_body + n_wall <= self.ghost_capacity:
-                break
-            self._grow_neighbours(int((n_body + n_wall) * GHOST_GROWTH))
-        self.n_body_ghost = n_body
-        self.n_ghost = n_body + n_wall
-        total = self.n_fluid + self.n_ghost
-        wp.launch(gather.particle_terms, dim=total, inputs=[m.eos, self.nb], device=m.device)
-        self.grid.build(points=self.nb.x[:total], radius=m.radius)
-
-    def reuse_neighbours_once(self) -> None:
-        """The arrays of the last build have not changed since (a probe sample just built the set
-        from the state): the next build from the same arrays, the first evaluation of the next
-        step, keeps the set instead of rebuilding an identical one."""
-        self._reuse_next_build = True
-
-    def _mirror_bodies(self, body: BodyState) -> int:
-        m = self.model
-        self.ghost_counter.zero_()
-        wp.launch(self.body_ghost_kernel, dim=self.n_fluid,
-                  inputs=[self.nb, self.body_faces, body.pos, body.vel, m.radius, m.eos, m.gravity,
-                          self.n_fluid, self.ghost_counter, self.ghost_capacity], device=m.device)
-        return int(self.ghost_counter.numpy()[0])
-
-    def _mirror_walls(self, n_body: int) -> int:
-        m = self.model
-        room = self.ghost_capacity - n_body
-        if room < 0:
-            return 0
-        sources = self.n_fluid + n_body
-        self.ghost_counter.zero_()
-        wp.launch(self.wall_ghost_kernel, dim=sources,
-                  inputs=[self.nb, sources, self.plane_point, self.plane_normal,
-                          self.corner_first, self.corner_second, m.radius, m.eos, m.gravity,
-                          self.ghost_counter, room], device=m.device)
-        return int(self.ghost_counter.numpy()[0])
-
-    def _grow_neighbours(self, ghost_capacity: int):
-        old = self.nb
-        self._allocate_neighbours(ghost_capacity)
-        # the fluid part was gathered already; keep it
-        n = self.n_fluid
-        for name in ("x", "v", "rho", "p"):
-            wp.copy(getattr(self.nb, name), getattr(old, name), count=n)
+    def body_loads(self) -> dict:
+        """What the last evaluation gave the bodies, as device arrays: `force` (the whole body's
+        fluid force from the momentum exchanged with its ghosts), `accel` (the body's acceleration)
+        and `wall_force` (that force binned along the faces, one bin per dx: the wall pressure)."""
+        return {"force": self.body_force_total, "accel": self.body_accel, "wall_force": self.wall_force}
 
     # -- rates ----------------------------------------------------------------------------------
     def eval_rates(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None) -> None:
@@ -196,7 +112,7 @@ class Solver:
         self.accel; with bodies, the fluid force on each body and its acceleration too."""
         m = self.model
         num = m.scene.numerics
-        self.build_neighbours(x, v, rho, body)
+        self.neighbours.build(x, v, rho, body)
         if self.has_bodies:
             self.body_force_rows.zero_()
             self.wall_force_rows.zero_()
@@ -208,8 +124,8 @@ class Solver:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
                 wp.launch(reduce.sum_rows, dim=total.shape[0], inputs=[rows, total], device=m.device)
         if self.nu > 0.0:
-            self._launch_sliced(self.laminar_kernel, [self.nb, m.h, m.radius, num.eps, self.nu, self.plane_point,
-                                                      self.plane_normal, self.plane_no_slip, self.accel])
+            self._launch_sliced(self.laminar_kernel, [self.nb, m.h, m.radius, num.eps, self.nu, self.walls.point,
+                                                      self.walls.normal, self.walls.no_slip, self.accel])
         if self.has_bodies:
             wp.launch(body_kernels.body_acceleration, dim=self.n_bodies,
                       inputs=[self.body_motion, self.body_mass, self.body_force, m.gravity, wp.vec2(*m.force_factor),
@@ -246,7 +162,7 @@ class Solver:
     def reinit_density(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None) -> int:
         """MLS density re-initialisation in place; returns how many particles fell back to Shepard."""
         m = self.model
-        self.build_neighbours(x, v, rho, body)
+        self.neighbours.build(x, v, rho, body)
         self._launch_sliced(self.mls_kernel, [self.nb, m.h, m.radius, self.rho_scratch, self.used_shepard])
         wp.copy(rho, self.rho_scratch)
         return int(self.used_shepard.numpy().sum())
@@ -266,7 +182,7 @@ class Solver:
         (counted in wall_reflections and body_reflections)."""
         if self.has_walls:
             wp.launch(ghosts.reflect_through_walls, dim=self.n_fluid,
-                      inputs=[x, v, self.plane_point, self.plane_normal, self.wall_reflections],
+                      inputs=[x, v, self.walls.point, self.walls.normal, self.wall_reflections],
                       device=self.model.device)
         if self.has_bodies:
             m = self.model

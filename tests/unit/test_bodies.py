@@ -20,7 +20,7 @@ from sph_fixtures import tank_dict
 def _coverage(sim, points):
     m = sim.model
     st = sim.state
-    sim.solver.build_neighbours(st.x, st.v, st.rho, st.body)
+    sim.solver.neighbours.build(st.x, st.v, st.rho, st.body)
     pts = np.zeros((len(points), 3), dtype=np.float32)
     pts[:, :2] = points
     p = wp.zeros(len(points), dtype=float)
@@ -105,9 +105,9 @@ def test_obtuse_apex_is_filled_once():
                     "motion": "fixed", "carve": True}]
     sim = Simulation(scene_from_dict(d))
     st = sim.state
-    sim.solver.build_neighbours(st.x, st.v, st.rho, st.body)
+    sim.solver.neighbours.build(st.x, st.v, st.rho, st.body)
     n = sim.model.n_fluid
-    g = sim.solver.nb.x.numpy()[n:n + sim.solver.n_body_ghost, :2] - [0.5, 0.6]
+    g = sim.solver.nb.x.numpy()[n:n + sim.solver.neighbours.n_body_ghost, :2] - [0.5, 0.6]
     # the ghost layer inside the body near the apex: |x| < 0.1, at most 3 dx deep below the faces
     tb = math.tan(math.radians(15))
 

@@ -12,7 +12,7 @@ from sph_fixtures import tank_dict
 def _coverage(sim, points):
     m = sim.model
     st = sim.state
-    sim.solver.build_neighbours(st.x, st.v, st.rho)
+    sim.solver.neighbours.build(st.x, st.v, st.rho)
     pts = np.zeros((len(points), 3), dtype=np.float32)
     pts[:, :2] = points
     pa = wp.array(pts, dtype=wp.vec3)
@@ -58,9 +58,9 @@ def test_without_ghosts_the_wall_kernel_is_truncated():
 def test_hydrostatic_ghosts_continue_the_pressure_through_the_floor():
     sim = Simulation(scene_from_dict(tank_dict()))
     st = sim.state
-    sim.solver.build_neighbours(st.x, st.v, st.rho)
+    sim.solver.neighbours.build(st.x, st.v, st.rho)
     n = sim.model.n_fluid
-    ng = sim.solver.n_ghost
+    ng = sim.solver.neighbours.n_ghost
     xg = sim.solver.nb.x.numpy()[n:n + ng]
     pg = sim.solver.nb.p.numpy()[n:n + ng]
     below = xg[:, 1] < 0

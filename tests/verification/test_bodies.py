@@ -99,7 +99,7 @@ def test_reusing_the_probe_neighbour_set_changes_nothing():
         b = rebuilding.probes.sample(rebuilding.solver, rebuilding.state)  # does not
         assert np.array_equal(a, b)
     assert reusing.probes.builds_neighbours
-    assert rebuilding.solver.neighbour_builds - reusing.solver.neighbour_builds == steps - 1
+    assert rebuilding.solver.neighbours.builds - reusing.solver.neighbours.builds == steps - 1
     assert reusing.state.body.pos.numpy()[0][1] < scene.fluid.depth - 0.005  # in the water
     assert np.array_equal(reusing.state.x.numpy(), rebuilding.state.x.numpy())
     assert np.array_equal(reusing.state.body.vel.numpy(), rebuilding.state.body.vel.numpy())

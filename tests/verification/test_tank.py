@@ -18,7 +18,8 @@ def _run_tank(t_end, **over):
     while sim.state.time < t_end:
         sim.advance()
         if sim.state.step % 5 == 0:
-            samples.append([sim.state.time, *sim.sample_probes()])
+            values = sim.sample_probes()
+            samples.append([sim.probe_time, *values])
     return sim, np.array(samples)
 
 
