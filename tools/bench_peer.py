@@ -34,14 +34,18 @@ RESULTS = Path(__file__).parent / "results"
 PEER = Path(__file__).resolve().parents[1].parent / "shared" / "peers" / "pysph"
 
 
-def peer_scene(dx: float, t_end: float, threads: int, integrator: str) -> dict:
+def peer_scene(dx: float, t_end: float, threads: int, integrator: str | None = None) -> dict:
+    """PySPH's case; with an integrator, also PySPH's kernel, h/dx and warpsph's CFL 0.25 (else
+    the numerics fields are left to the profile a caller sets)."""
+    numerics = {"resolution": 1.0 / dx, "alpha": 0.1, "cpu_threads": threads}
+    if integrator is not None:
+        numerics.update(smoothing="wendland", h_over_dx=1.3, integrator=integrator, cfl=0.25)
     return {
         "name": "pysph_dam_break_2d", "description": "PySPH's dam_break_2d case",
         "tank": {"length": 4.0, "height": 4.0, "walls": ["left", "right", "floor"]},
         "fluid": {"width": 1.0, "depth": 2.0, "sound_speed": 10 * math.sqrt(2 * 9.81 * 2.0),
                   "initial_pressure": "dam_break"},
-        "numerics": {"resolution": 1.0 / dx, "smoothing": "wendland", "h_over_dx": 1.3, "alpha": 0.1,
-                     "integrator": integrator, "cpu_threads": threads, "cfl": 0.25},
+        "numerics": numerics,
         "run": {"t_end": t_end, "probe_every": 10, "output_interval": 0.1, "frame_rate": 0},
         "probes": [{"name": "front_x", "kind": "front"}],
     }
@@ -53,13 +57,17 @@ def front_T(times, front, L=1.0, g=9.81):
     return {z: float(np.interp(z, np.maximum.accumulate(Z), T)) for z in (2.0, 3.0)}
 
 
-def run_pysph(python: str, dx: float, t_end: float, threads: int, work: Path) -> dict:
-    out_csv = work / f"pysph_{threads}.csv"
+def run_pysph(python: str, dx: float, t_end: float, threads: int, work: Path, fix_res: bool = False) -> dict:
+    """PySPH's dam_break_2d, timed by ../shared/peers/pysph/bench_db2d.py; `fix_res` corrects the
+    example's masses at a dx other than its 0.03 (as shipped it segfaults at 0.015)."""
+    out_csv = work / f"pysph_{threads}_{dx}.csv"
     env = {**os.environ, "OMP_NUM_THREADS": str(threads), "HOME": str(work / "home")}
     args = [python, str(PEER / "bench_db2d.py"), "--label", f"omp{threads}", "--csv", str(out_csv), "--",
             "--dx", str(dx), "--tf", str(t_end), "--disable-output", "-q", "-d", str(work / f"out{threads}")]
     if threads > 1:
         args.insert(args.index("--disable-output"), "--openmp")
+    if fix_res:
+        args.insert(args.index("--"), "--fix-res")
     subprocess.run(args, check=True, env=env, cwd=work, capture_output=True)
     with open(out_csv) as fh:
         row = list(csv.DictReader(fh))[-1]

@@ -77,8 +77,23 @@ class FluidSpec:
                                 "paper; water 1.0e-6; 0: inviscid, artificial viscosity only)")
 
 
+# numerics.profile: a named set of defaults for the fields that trade accuracy against speed. A
+# field given explicitly in the scene (or by --set) overrides its profile. "paper" is the seed's
+# model (Veen & Gourlay: truncated Gaussian cut at 3h, h = 1.33 dx, predictor-corrector, MLS
+# every 20 steps); "fast" was chosen from the speed/error benchmark (tools/bench.py, docs/report.md).
+PROFILES = {
+    "paper": {"smoothing": "gaussian", "h_over_dx": 1.33, "integrator": "predictor_corrector",
+              "cfl": 0.25, "reinit_every": 20},
+    "fast": {"smoothing": "gaussian", "h_over_dx": 1.33, "integrator": "pec",
+             "cfl": 0.3, "reinit_every": 20},
+}
+
+
 @dataclass(kw_only=True)
 class NumericsSpec:
+    profile: str = spec("paper", choices=tuple(PROFILES),
+                        doc="defaults for smoothing, h_over_dx, integrator, cfl and reinit_every "
+                            "(paper: the seed's model; fast: the benchmark's choice); explicit fields override it")
     resolution: float = spec(40.0, lo=1.0, hi=2000.0, doc="particles per metre (dx = 1/resolution)")
     smoothing: str = spec("gaussian", choices=("gaussian", "wendland"), doc="smoothing function W")
     h_over_dx: float = spec(1.33, lo=0.8, hi=3.0, doc="smoothing length h / dx")
@@ -506,9 +521,21 @@ def scene_from_dict(data: dict, overrides: list[str] | tuple = ()) -> Scene:
     for assignment in overrides:
         apply_override(data, assignment)
     params = _parameters(data.get("parameters", {}), "parameters")
+    _apply_profile(data)
     scene = _build(Scene, data, "", params)
     validate_scene(scene)
     return scene
+
+
+def _apply_profile(data: dict) -> None:
+    """Fill the numerics fields the scene leaves out from its profile (a bad profile name is left
+    for the schema to report with the allowed values)."""
+    numerics = data.get("numerics", {})
+    if not isinstance(numerics, dict):
+        return
+    name = numerics.get("profile", "paper")
+    if isinstance(name, str) and name in PROFILES:
+        data["numerics"] = {**PROFILES[name], **numerics}
 
 
 def read_scene_data(path: str | Path) -> dict:

@@ -144,6 +144,22 @@ def validate_dambreak_square(data: dict, run_dir: Path, plots: bool) -> tuple[di
     return metrics, rows
 
 
+def validate_tank(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
+    from .validation.tank import hydrostat_metrics
+
+    metrics = hydrostat_metrics(data["probes"]["time"], data["probes"], data["attrs"]["scene"])
+    rows = [(f"{name}: mean over the last sqrt(H/g) / oscillation", f"{entry['reference_Pa']:.0f} Pa",
+             f"{entry['mean_rel_error']:+.3%} / {entry['oscillation_rel']:.3%}", "-", "-")
+            for name, entry in metrics["probes"].items()]
+    rows.append(("worst mean error against the Tait hydrostat", f"<= {metrics['mean_tolerance']:.1%}",
+                 f"{metrics['worst_mean_rel_error']:.3%}", "-", "pass" if metrics["pass"] else "FAIL"))
+    outside = int(data["attrs"].get("particles_outside", 0))
+    rows.append(("particles outside the tank", "0", str(outside), "-", "pass" if outside == 0 else "FAIL"))
+    metrics["particles_outside"] = outside
+    metrics["pass"] = bool(metrics["pass"] and outside == 0)
+    return metrics, rows
+
+
 PAPER_P2_PEAK_KPA = 38.0  # Veen & Gourlay Fig. 6b: SPH and Whelan (2004) both ~38 kPa at P2 (15 deg)
 # The weakly compressible model rings at the acoustic frequencies of the wetted region and of the
 # tank (periods of 2-5 ms here; the paper's Fig. 4 shows the same), while momentum theory's
@@ -335,6 +351,7 @@ def _score_constant_speed(run: _WedgeRun, metrics: dict, rows: list, plot_path: 
 
 
 VALIDATIONS = {
+    "tank": validate_tank,
     "dambreak": validate_dambreak,
     "dambreak_square": validate_dambreak_square,
     "wedge15": validate_wedge,
@@ -351,6 +368,7 @@ def validate_run(name: str, run_dir: Path, plots: bool = True) -> tuple[dict, li
     attrs = data["attrs"]
     metrics["run"] = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items() if k != "scene"}
     metrics["run"]["resolution"] = attrs["scene"]["numerics"]["resolution"]
-    metrics["run"]["smoothing"] = attrs["scene"]["numerics"]["smoothing"]
+    for key in ("profile", "smoothing", "h_over_dx", "integrator", "cfl", "reinit_every", "cpu_threads"):
+        metrics["run"][key] = attrs["scene"]["numerics"].get(key)
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics, rows

@@ -243,3 +243,44 @@ def test_cli_reports_bad_overrides(args, field, tmp_path):
     assert result.exit_code == 2, (result.output, result.exception)
     assert f"error: scene field '{field}'" in result.output
     assert "Traceback" not in result.output
+
+
+# numerics.profile -------------------------------------------------------------------------------
+PROFILE_FIELDS = ("smoothing", "h_over_dx", "integrator", "cfl", "reinit_every")
+
+
+def test_profile_supplies_the_fields_a_scene_leaves_out():
+    from warpsph.config import PROFILES
+
+    for name, fields in PROFILES.items():
+        scene = scene_from_dict(tank_dict(), [f"numerics.profile='{name}'"])
+        assert {k: getattr(scene.numerics, k) for k in PROFILE_FIELDS} == fields
+    paper = scene_from_dict(tank_dict(), ["numerics.profile='paper'"]).numerics
+    assert (paper.smoothing, paper.h_over_dx, paper.integrator, paper.reinit_every) == \
+        ("gaussian", 1.33, "predictor_corrector", 20)  # the seed's model, whatever the schema defaults become
+
+
+def test_explicit_fields_override_the_profile():
+    scene = scene_from_dict(tank_dict(), ["numerics.profile='fast'", "numerics.cfl=0.2", "numerics.smoothing='gaussian'"])
+    assert (scene.numerics.cfl, scene.numerics.smoothing) == (0.2, "gaussian")
+    d = tank_dict()
+    d["numerics"].update(profile="fast", integrator="verlet")
+    assert scene_from_dict(d).numerics.integrator == "verlet"
+
+
+@pytest.mark.parametrize("value,fragment", [
+    ("'quick'", "'numerics.profile': 'quick' is not allowed; choose one of: paper, fast"),
+    ("3", "'numerics.profile': expected a string"),
+])
+def test_bad_profile_names_the_field(value, fragment):
+    with pytest.raises(SceneError) as err:
+        scene_from_dict(tank_dict(), [f"numerics.profile={value}"])
+    assert fragment in str(err.value)
+
+
+def test_named_scenes_leave_the_profile_fields_to_the_profile():
+    """Otherwise `--set numerics.profile=paper` would not give the paper's model."""
+    for name in scene_names():
+        numerics = read_scene_data(scene_path(name)).get("numerics", {})
+        assert "profile" in numerics, name
+        assert not set(PROFILE_FIELDS) & set(numerics), (name, set(PROFILE_FIELDS) & set(numerics))

@@ -98,7 +98,7 @@ def _impact(body: dict, depth: float) -> tuple[float, float]:
 #   median peak Cp / W 0.927    1.014    1.018    0.95      (Wagner Cp_max 34.37)
 #   peak s / Wagner's  1.280    1.205    1.185    1.08
 # ------------------------------------------------------------------------------------------------
-CV_SETS = ["numerics.resolution=50", "parameters.after_impact=0.03", "run.frame_rate=0"]
+CV_SETS = ["numerics.profile=paper", "numerics.resolution=50", "parameters.after_impact=0.03", "run.frame_rate=0"]
 
 
 @pytest.fixture(scope="module")
@@ -225,7 +225,7 @@ def test_body_sensors_read_the_face_profile_where_they_ride(wedge_cv):
 # gives the same numbers). Peak deceleration (5 ms average) against the MLM, mlm_peak_decel_rel_err:
 #   50 /m +17.7 %, 100 /m +8.1 %, 150 /m +6.8 %, 250 /m +8 % (A = 3: +17 / +10 / +5.5 % at 100-250)
 # ------------------------------------------------------------------------------------------------
-DROP_SETS = ["numerics.resolution=50", "parameters.after_impact=0.04", "run.frame_rate=0"]
+DROP_SETS = ["numerics.profile=paper", "numerics.resolution=50", "parameters.after_impact=0.04", "run.frame_rate=0"]
 
 
 @pytest.fixture(scope="module")
@@ -304,7 +304,7 @@ def test_free_drop_15deg_velocity_lost_against_mlm(wedge_drop):
 #            unshifted   12.29 %   13.80 %   13.72 %
 #   inviscid shifted RMS 4.53 %    5.18 %    5.48 %    unshifted 12.6 / 14.7 / 15.6 %
 # ------------------------------------------------------------------------------------------------
-SQUARE_SETS = ["numerics.resolution=20/a", "run.t_end=3.3*sqrt(a/g)", "run.frame_rate=0"]
+SQUARE_SETS = ["numerics.profile=paper", "numerics.resolution=20/a", "run.t_end=3.3*sqrt(a/g)", "run.frame_rate=0"]
 
 
 @pytest.fixture(scope="module")
@@ -409,12 +409,12 @@ def test_no_slip_floor_slows_the_front(square, square_inviscid):
 # tools/results/bench_tank.md, 40 /m over 12 sqrt(H/g): worst mean error 0.093 %, worst
 # oscillation 0.23 % (Gaussian, predictor-corrector); the paper saw 0.1-0.5 %.
 # ------------------------------------------------------------------------------------------------
-TANK_SETS = ["numerics.resolution=20", "run.t_end=1.0", "run.frame_rate=0"]
+TANK_SETS = ["numerics.profile=paper", "numerics.resolution=20", "run.t_end=1.0", "run.frame_rate=0"]
 
 
 @pytest.fixture(scope="module")
 def tank(tmp_path_factory):
-    return _run(tmp_path_factory, "tank", TANK_SETS)
+    return _run(tmp_path_factory, "tank", TANK_SETS, validate="tank")
 
 
 def test_still_tank_holds_the_tait_hydrostat(tank):
@@ -435,6 +435,7 @@ def test_still_tank_holds_the_tait_hydrostat(tank):
     f = scene["fluid"]
     t = p["time"]
     t_ref = math.sqrt(f["depth"] / G)
+    worst = 0.0
     for probe in scene["probes"]:
         ref = eos_hydrostatic_pressure(f["depth"] - probe["y"], f["density"], f["sound_speed"], f["gamma"], G)
         assert ref == pytest.approx(RHO * G * (f["depth"] - probe["y"]), rel=0.01)  # the EOS hydrostat is near rho g d
@@ -444,5 +445,10 @@ def test_still_tank_holds_the_tait_hydrostat(tank):
         print(f"tank {probe['name']}: mean {mean:+.4%} osc {osc:.4%}")
         assert abs(mean) <= 0.003, f"{probe['name']}: mean {mean:+.3%} off the Tait hydrostat"
         assert osc <= 0.005, f"{probe['name']}: oscillation {osc:.3%}"
+        worst = max(worst, abs(mean))
+    # `warpsph validate tank` scores the same run the same way, and passes it
+    metrics = _metrics(tank)
+    assert metrics["worst_mean_rel_error"] == pytest.approx(worst, rel=1e-9)
+    assert metrics["pass"]
     assert tank["attrs"]["particles_outside"] == 0
     assert tank["attrs"]["wall_reflections"] == 0, f"{tank['attrs']['wall_reflections']} wall reflections"
