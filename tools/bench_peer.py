@@ -31,7 +31,8 @@ from warpsph.io.hdf5 import read_probes
 from warpsph.runner import run
 
 RESULTS = Path(__file__).parent / "results"
-PEER = Path(__file__).resolve().parents[1].parent / "shared" / "peers" / "pysph"
+# the peer's driver scripts (../shared/peers/pysph beside the checkout; $WARPSPH_PYSPH_PEER overrides)
+PEER = Path(os.environ.get("WARPSPH_PYSPH_PEER", Path(__file__).resolve().parents[1].parent / "shared" / "peers" / "pysph"))
 
 
 def peer_scene(dx: float, t_end: float, threads: int, integrator: str | None = None) -> dict:
