@@ -120,7 +120,7 @@ def measure(source: Path, version: str, scene: str, resolution: str, label: str,
 
 def pysph_rows(python: str, settings: list[tuple[str, list[str]]], work: Path) -> list[dict]:
     """PySPH's dam_break_2d at dx 0.03 and 0.015 and warpsph's settings on the same case."""
-    from bench_peer import front_T, peer_scene, run_pysph
+    from bench_peer import PEER, front_T, peer_scene, run_pysph
     from warpsph.config import scene_from_dict
     from warpsph.io.hdf5 import read_probes
     from warpsph.runner import run
@@ -130,6 +130,12 @@ def pysph_rows(python: str, settings: list[tuple[str, list[str]]], work: Path) -
     for dx in (0.03, 0.015):
         peer = run_pysph(python, dx, 0.5, 2, work, fix_res=dx != 0.03)
         peer.update(scene="pysph_dam_break_2d", resolution=f"dx {dx}", version="PySPH 1.0b2", setting="wcsph")
+        # the front of the same PySPH case, from the peer's run with output (this one has none)
+        recorded = PEER / f"front_wcsph_dx{dx}.csv"
+        with open(recorded, newline="") as fh:
+            front = [(float(r["t"]), float(r["x_front"])) for r in csv.DictReader(fh)]
+        fronts = front_T(*zip(*front))
+        peer.update(T_at_Z2=round(fronts[2.0], 3), T_at_Z3=round(fronts[3.0], 3), front_from=recorded.name)
         rows.append(peer)
         for label, sets in settings:
             # PySPH's case and viscosity (alpha 0.1); kernel, h/dx, integrator and CFL from the setting
