@@ -5,7 +5,8 @@ Every run is a subprocess `python -m warpsph scene NAME --set ...` of one versio
 by this checkout's `validate_run`, so every version is judged by the same code. Runs alternate
 between versions, so they all see the same machine; nothing else should run beside it.
 
-    python tools/bench.py                          # the default study (about 40 minutes here)
+    python tools/bench.py                          # four scenes x three resolutions x both profiles
+    bash tools/bench_study.sh                      # the whole study of docs/report.md (about 45 min)
     python tools/bench.py --scene wedge15 --resolution 50 --resolution 100 --setting paper --setting fast
     python tools/bench.py --scene wedge15 --setting fast --setting fast_cfl03=numerics.profile=fast,numerics.cfl=0.3
     python tools/bench.py --baseline cad36aa --scene wedge15 --resolution 100     # the reference
@@ -170,7 +171,9 @@ def parse_setting(text: str) -> tuple[str, list[str]]:
 def machine() -> dict:
     import warp as wp
 
-    return {"cpu": cpu_model(), "cores": os.cpu_count(), "warp": wp.config.version}
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip()
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "warp": wp.config.version, "commit": commit}
 
 
 def main(argv=None) -> int:
@@ -205,6 +208,8 @@ def main(argv=None) -> int:
                         for version, source, label, sets in runs:
                             row = {**measure(source, version, scene, res, label, sets + threads, args.extra, work),
                                    **info, "threads": args.threads}
+                            if source is not ROOT:
+                                row["commit"] = version
                             print(row, flush=True)
                             rows.append(row)
                             update_table([row], args.out.with_suffix(".csv"), KEY)

@@ -12,7 +12,6 @@ Writes tools/results/bench_tank.csv (or --out DIR).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import tempfile
 from pathlib import Path
@@ -20,8 +19,8 @@ from pathlib import Path
 
 from tables import write_table
 from warpsph.config import load_scene_file
-from warpsph.initial import eos_hydrostatic_pressure
 from warpsph.io.hdf5 import read_probes
+from warpsph.validation.tank import hydrostat_metrics
 from warpsph.runner import run
 from warpsph.scenes import scene_path
 
@@ -35,21 +34,11 @@ SETTINGS = [  # (smoothing, h/dx, integrator)
 
 
 def tank_errors(run_dir: Path):
+    """Worst probe mean error and oscillation against the Tait hydrostat (warpsph.validation.tank),
+    and the particles outside the tank."""
     data = read_probes(run_dir / "run.h5")
-    scene = data["attrs"]["scene"]
-    f = scene["fluid"]
-    t = data["probes"]["time"]
-    t_ref = math.sqrt(f["depth"] / scene["numerics"]["gravity"])
-    worst_mean, worst_osc = 0.0, 0.0
-    for probe in scene["probes"]:
-        depth = f["depth"] - probe["y"]
-        ref = eos_hydrostatic_pressure(depth, f["density"], f["sound_speed"], f["gamma"], scene["numerics"]["gravity"])
-        series = data["probes"][probe["name"]]
-        late = series[t >= t[-1] - t_ref]
-        settled = series[t >= min(t_ref, 0.5 * t[-1])]
-        worst_mean = max(worst_mean, abs(late.mean() / ref - 1.0))
-        worst_osc = max(worst_osc, 0.5 * (settled.max() - settled.min()) / ref)
-    return worst_mean, worst_osc, int(data["attrs"].get("particles_outside", -1))
+    m = hydrostat_metrics(data["probes"]["time"], data["probes"], data["attrs"]["scene"])
+    return m["worst_mean_rel_error"], m["worst_oscillation_rel"], int(data["attrs"].get("particles_outside", -1))
 
 
 def main(argv=None):

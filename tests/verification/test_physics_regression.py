@@ -53,6 +53,14 @@ RHO, G = 1000.0, 9.81
 CP_WAGNER_15 = (math.pi / (2 * math.tan(math.radians(15.0)))) ** 2  # Wagner's Cp_max at 15 deg: 34.37
 
 
+@pytest.fixture(scope="module", params=("paper", "fast"))
+def profile(request) -> str:
+    """Every run below is made with each numerics profile: the bounds hold for both (the fast
+    profile's pec integrator at CFL 0.3 gives the same errors as the paper's predictor-corrector
+    within a fraction of the resolution change the bands allow; docs/report.md, Speed)."""
+    return request.param
+
+
 def _run(tmp_path_factory, name: str, overrides: list[str], validate: str | None = None) -> dict:
     """Run a named scene into a fresh directory; its probes, bodies and attributes (read_probes),
     the validate metrics (when `validate` names the validation), and the resolved scene."""
@@ -98,12 +106,12 @@ def _impact(body: dict, depth: float) -> tuple[float, float]:
 #   median peak Cp / W 0.927    1.014    1.018    0.95      (Wagner Cp_max 34.37)
 #   peak s / Wagner's  1.280    1.205    1.185    1.08
 # ------------------------------------------------------------------------------------------------
-CV_SETS = ["numerics.profile=paper", "numerics.resolution=50", "parameters.after_impact=0.03", "run.frame_rate=0"]
+CV_SETS = ["numerics.resolution=50", "parameters.after_impact=0.03", "run.frame_rate=0"]
 
 
 @pytest.fixture(scope="module")
-def wedge_cv(tmp_path_factory):
-    return _run(tmp_path_factory, "wedge15_cv", CV_SETS, validate="wedge15_cv")
+def wedge_cv(tmp_path_factory, profile):
+    return _run(tmp_path_factory, "wedge15_cv", [f"numerics.profile={profile}", *CV_SETS], validate="wedge15_cv")
 
 
 def test_constant_speed_15deg_force_against_mlm(wedge_cv):
@@ -225,12 +233,12 @@ def test_body_sensors_read_the_face_profile_where_they_ride(wedge_cv):
 # gives the same numbers). Peak deceleration (5 ms average) against the MLM, mlm_peak_decel_rel_err:
 #   50 /m +17.7 %, 100 /m +8.1 %, 150 /m +6.8 %, 250 /m +8 % (A = 3: +17 / +10 / +5.5 % at 100-250)
 # ------------------------------------------------------------------------------------------------
-DROP_SETS = ["numerics.profile=paper", "numerics.resolution=50", "parameters.after_impact=0.04", "run.frame_rate=0"]
+DROP_SETS = ["numerics.resolution=50", "parameters.after_impact=0.04", "run.frame_rate=0"]
 
 
 @pytest.fixture(scope="module")
-def wedge_drop(tmp_path_factory):
-    return _run(tmp_path_factory, "wedge15", DROP_SETS, validate="wedge15")
+def wedge_drop(tmp_path_factory, profile):
+    return _run(tmp_path_factory, "wedge15", [f"numerics.profile={profile}", *DROP_SETS], validate="wedge15")
 
 
 def test_free_drop_15deg_peak_deceleration_against_mlm(wedge_drop):
@@ -304,18 +312,19 @@ def test_free_drop_15deg_velocity_lost_against_mlm(wedge_drop):
 #            unshifted   12.29 %   13.80 %   13.72 %
 #   inviscid shifted RMS 4.53 %    5.18 %    5.48 %    unshifted 12.6 / 14.7 / 15.6 %
 # ------------------------------------------------------------------------------------------------
-SQUARE_SETS = ["numerics.profile=paper", "numerics.resolution=20/a", "run.t_end=3.3*sqrt(a/g)", "run.frame_rate=0"]
+SQUARE_SETS = ["numerics.resolution=20/a", "run.t_end=3.3*sqrt(a/g)", "run.frame_rate=0"]
 
 
 @pytest.fixture(scope="module")
-def square(tmp_path_factory):
-    return _run(tmp_path_factory, "dambreak_square", SQUARE_SETS, validate="dambreak_square")
+def square(tmp_path_factory, profile):
+    return _run(tmp_path_factory, "dambreak_square", [f"numerics.profile={profile}", *SQUARE_SETS], validate="dambreak_square")
 
 
 @pytest.fixture(scope="module")
-def square_inviscid(tmp_path_factory):
+def square_inviscid(tmp_path_factory, profile):
     return _run(tmp_path_factory, "dambreak_square",
-                SQUARE_SETS + ["fluid.viscosity=0", "tank.no_slip=false"], validate="dambreak_square")
+                [f"numerics.profile={profile}", *SQUARE_SETS, "fluid.viscosity=0", "tank.no_slip=false"],
+                validate="dambreak_square")
 
 
 def _front(data) -> tuple[np.ndarray, np.ndarray]:
@@ -409,12 +418,12 @@ def test_no_slip_floor_slows_the_front(square, square_inviscid):
 # tools/results/bench_tank.md, 40 /m over 12 sqrt(H/g): worst mean error 0.093 %, worst
 # oscillation 0.23 % (Gaussian, predictor-corrector); the paper saw 0.1-0.5 %.
 # ------------------------------------------------------------------------------------------------
-TANK_SETS = ["numerics.profile=paper", "numerics.resolution=20", "run.t_end=1.0", "run.frame_rate=0"]
+TANK_SETS = ["numerics.resolution=20", "run.t_end=1.0", "run.frame_rate=0"]
 
 
 @pytest.fixture(scope="module")
-def tank(tmp_path_factory):
-    return _run(tmp_path_factory, "tank", TANK_SETS, validate="tank")
+def tank(tmp_path_factory, profile):
+    return _run(tmp_path_factory, "tank", [f"numerics.profile={profile}", *TANK_SETS], validate="tank")
 
 
 def test_still_tank_holds_the_tait_hydrostat(tank):

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The speed study of docs/report.md ("Speed against error"): every row of tools/results/bench.csv,
+# bench.md and bench.png, in one command (about 45 minutes on 2 cores; run nothing beside it).
+#     bash tools/bench_study.sh
+# PYSPH_PYTHON: python of the PySPH venv (../shared/peers/pysph/README.md), default /tmp/pysph-venv.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PYSPH_PYTHON=${PYSPH_PYTHON:-/tmp/pysph-venv/bin/python}
+B="python tools/bench.py"
+$B --baseline cad36aa --scene wedge15 --resolution 100
+$B --scene none --pysph-python "$PYSPH_PYTHON"
+$B --baseline cad36aa --scene wedge15 --resolution 50 --resolution 70
+$B --scene wedge15 --resolution 150 --setting fast
+$B --scene tank
+$B --scene tank --resolution 40 --setting "fast_cfl04=numerics.profile=fast,numerics.cfl=0.4" \
+   --setting "wendland133_cfl04=numerics.profile=fast,numerics.smoothing=wendland,numerics.cfl=0.4" \
+   --setting "wendland2_cfl03=numerics.profile=fast,numerics.smoothing=wendland,numerics.h_over_dx=2.0"
+$B --scene dambreak_square
+$B --scene wedge15_cv
+$B --scene wedge15 --setting "fast_cfl025=numerics.profile=fast,numerics.cfl=0.25" \
+   --setting "wendland133_cfl04=numerics.profile=fast,numerics.smoothing=wendland,numerics.cfl=0.4"
