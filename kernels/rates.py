@@ -23,6 +23,14 @@ that is the wall pressure consistent with the body force. Those two sums go into
 their arrays, one row per CPU thread: Warp's CPU atomics are atomic within a launch, not across
 the threads that run slices of the fluid at once, so each thread owns a row and the rows are
 summed after the launch (`reduce.sum_rows`).
+
+Each fluid-fluid pair is evaluated once, by the lower index a < b: every term is symmetric or
+antisymmetric in (a, b) (grad_b W_ba = -grad_a W_ab, Pi_ab = Pi_ba, |mu_ab| = |mu_ba|,
+psi_ba = -psi_ab), so b gets its share with the mass m_a, which halves the arithmetic of the
+pair loop. A pair with a ghost is evaluated by its fluid particle alone. The rates therefore
+go into rows too (`drho_rows`, `acc_rows`, `mu_rows`: b may lie in another thread's slice),
+which `sum_rate_rows` adds up (and adds gravity to) after the launch. On CUDA there is one row and
+the atomics do the work.
 """
 import functools
 
@@ -48,9 +56,10 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         eps: float,
         delta: float,
         gravity: wp.vec2,
-        drho_dt: wp.array(dtype=float),
-        accel: wp.array(dtype=wp.vec2),
-        mu_max: wp.array(dtype=float),
+        n_fluid: int,
+        drho_rows: wp.array2d(dtype=float),
+        acc_rows: wp.array2d(dtype=wp.vec2),
+        mu_rows: wp.array2d(dtype=float),
         body_force: wp.array2d(dtype=wp.vec2),
         faces: BodyFaces,
         body_pos: wp.array(dtype=wp.vec2),
@@ -62,10 +71,12 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         xa = nb.x[a]
         va = nb.v[a]
         rho_a = nb.rho[a]
+        m_a = nb.m[a]
         pa_term = nb.p_over_rho2[a]
         c_a = nb.c[a]
         radius2 = radius * radius
         eps_h2 = eps * h * h
+        diffusion_scale = 2.0 * delta * h * eos.c0
 
         drho = float(0.0)
         diffusion_sum = float(0.0)
@@ -75,43 +86,79 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         b = int(0)
         query = wp.hash_grid_query(nb.grid, xa, radius)
         while wp.hash_grid_query_next(query, b):
-            r_ab = planar(xa - nb.x[b])
-            r2 = wp.dot(r_ab, r_ab)
-            if r2 < radius2 and b != a:
-                grad_w = r_ab * wp.static(grad_factor)(r2, h)
-                m_b = nb.m[b]
-                rho_b = nb.rho[b]
-                u_ab = va - nb.v[b]
-                drho += m_b * wp.dot(u_ab, grad_w)
-                if wp.static(diffusion):
-                    psi = (rho_a - rho_b) - hydrostatic_drho * wp.dot(gravity, r_ab)
-                    diffusion_sum += (m_b / rho_b) * psi * wp.dot(r_ab, grad_w) / (r2 + eps_h2)
-                ur = wp.dot(u_ab, r_ab)
-                mu = h * ur / (r2 + eps_h2)
-                mu_abs_max = wp.max(mu_abs_max, wp.abs(mu))
-                coef = pa_term + nb.p_over_rho2[b]
-                if wp.static(viscosity):
-                    if ur < 0.0:
-                        c_ab = 0.5 * (c_a + nb.c[b])
-                        coef += (-alpha * c_ab * mu + beta * mu * mu) / (0.5 * (rho_a + rho_b))
-                acc_ab = -m_b * coef * grad_w
-                acc += acc_ab
-                if wp.static(body_coupling):
-                    k = nb.owner[b]
-                    if k >= 0:
-                        # Newton's third law: the body gets the opposite of what its ghost gives a,
-                        # transmitted where the pair's midpoint projects onto the ghost's face
-                        f_ab = nb.m[a] * acc_ab
-                        wp.atomic_sub(body_force, slot, k, f_ab)
-                        f = nb.face[b]
-                        mid = 0.5 * planar(xa + nb.x[b])
-                        s = wp.dot(mid - (body_pos[k] + faces.p0[f]), faces.tangent[f])
-                        i = wp.clamp(int(wp.floor(s / faces.bin_width)), 0, faces.bin_count[f] - 1)
-                        wp.atomic_sub(wall_force, slot, faces.bin_first[f] + i, f_ab)
+            if b > a or b >= n_fluid:  # a fluid pair once, by its lower index; every ghost pair
+                r_ab = planar(xa - nb.x[b])
+                r2 = wp.dot(r_ab, r_ab)
+                if r2 < radius2:
+                    grad_w = r_ab * wp.static(grad_factor)(r2, h)
+                    m_b = nb.m[b]
+                    rho_b = nb.rho[b]
+                    u_ab = va - nb.v[b]
+                    u_grad_w = wp.dot(u_ab, grad_w)
+                    drho += m_b * u_grad_w
+                    diffusion_ab = float(0.0)
+                    if wp.static(diffusion):
+                        psi = (rho_a - rho_b) - hydrostatic_drho * wp.dot(gravity, r_ab)
+                        diffusion_ab = psi * wp.dot(r_ab, grad_w) / (r2 + eps_h2)
+                        diffusion_sum += (m_b / rho_b) * diffusion_ab
+                    ur = wp.dot(u_ab, r_ab)
+                    mu = h * ur / (r2 + eps_h2)
+                    mu_abs = wp.abs(mu)
+                    mu_abs_max = wp.max(mu_abs_max, mu_abs)
+                    coef = pa_term + nb.p_over_rho2[b]
+                    if wp.static(viscosity):
+                        if ur < 0.0:
+                            c_ab = 0.5 * (c_a + nb.c[b])
+                            coef += (-alpha * c_ab * mu + beta * mu * mu) / (0.5 * (rho_a + rho_b))
+                    force_ab = coef * grad_w  # per unit mass of each side
+                    acc -= m_b * force_ab
+                    if b < n_fluid:  # b's share (eq. 8 and 11 seen from b)
+                        drho_b = m_a * u_grad_w
+                        if wp.static(diffusion):
+                            drho_b -= diffusion_scale * (m_a / rho_a) * diffusion_ab
+                        wp.atomic_add(drho_rows, slot, b, drho_b)
+                        wp.atomic_add(acc_rows, slot, b, m_a * force_ab)
+                        wp.atomic_max(mu_rows, slot, b, mu_abs)
+                    elif wp.static(body_coupling):
+                        k = nb.owner[b]
+                        if k >= 0:
+                            # Newton's third law: the body gets the opposite of what its ghost gives a,
+                            # transmitted where the pair's midpoint projects onto the ghost's face
+                            f_ab = -m_a * m_b * force_ab
+                            wp.atomic_sub(body_force, slot, k, f_ab)
+                            f = nb.face[b]
+                            mid = 0.5 * planar(xa + nb.x[b])
+                            s = wp.dot(mid - (body_pos[k] + faces.p0[f]), faces.tangent[f])
+                            i = wp.clamp(int(wp.floor(s / faces.bin_width)), 0, faces.bin_count[f] - 1)
+                            wp.atomic_sub(wall_force, slot, faces.bin_first[f] + i, f_ab)
         if wp.static(diffusion):
-            drho += 2.0 * delta * h * eos.c0 * diffusion_sum
-        drho_dt[a] = drho
-        accel[a] = acc + gravity
-        mu_max[a] = mu_abs_max
+            drho += diffusion_scale * diffusion_sum
+        wp.atomic_add(drho_rows, slot, a, drho)
+        wp.atomic_add(acc_rows, slot, a, acc)
+        wp.atomic_max(mu_rows, slot, a, mu_abs_max)
 
     return continuity_momentum
+
+
+@wp.kernel
+def sum_rate_rows(
+    drho_rows: wp.array2d(dtype=float),
+    acc_rows: wp.array2d(dtype=wp.vec2),
+    mu_rows: wp.array2d(dtype=float),
+    gravity: wp.vec2,
+    drho_dt: wp.array(dtype=float),
+    accel: wp.array(dtype=wp.vec2),
+    mu_max: wp.array(dtype=float),
+):
+    """The rates of each fluid particle from the rows of the threads' slices (eq. 8, eq. 11 + g)."""
+    i = wp.tid()
+    drho = float(0.0)
+    acc = wp.vec2(0.0, 0.0)
+    mu = float(0.0)
+    for row in range(drho_rows.shape[0]):
+        drho += drho_rows[row, i]
+        acc += acc_rows[row, i]
+        mu = wp.max(mu, mu_rows[row, i])
+    drho_dt[i] = drho
+    accel[i] = acc + gravity
+    mu_max[i] = mu

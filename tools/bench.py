@@ -326,6 +326,9 @@ def plot(table: list[dict], path: Path) -> None:
     cols = min(3, len(panels))
     rows_n = math.ceil(len(panels) / cols)
     fig, axes = plt.subplots(rows_n, cols, figsize=(5 * cols, 4 * rows_n), squeeze=False)
+    # one colour per curve across all panels
+    curves = list(dict.fromkeys((r["version"], r["setting"], r["extra"]) for r in table))
+    colour = {c: f"C{i % 10}" for i, c in enumerate(curves)}
     for ax, (scene, err) in zip(axes.flat, panels):
         rows = [r for r in table if r["scene"] == scene and _num(r.get(err)) is not None]
         every = []
@@ -334,7 +337,7 @@ def plot(table: list[dict], path: Path) -> None:
                          if (r["version"], r["setting"], r["extra"]) == curve)
             every += pts
             name = curve[1] if curve[0] == "this checkout" else f"{curve[0]} {curve[1]}"
-            ax.loglog(*zip(*pts), "o-", label=name + (f" [{curve[2]}]" if curve[2] else ""))
+            ax.loglog(*zip(*pts), "o-", color=colour[curve], label=name + (f" [{curve[2]}]" if curve[2] else ""))
         front = pareto(every)
         ax.loglog(*zip(*front), "k--", lw=1)
         ax.loglog(*zip(*front), "ks", mfc="none", ms=10, label="Pareto front")

@@ -21,6 +21,9 @@ from .model import Model
 from .neighbours import NeighbourPipeline, Walls
 
 REFLECTION_COUNTERS = ("wall_reflections", "body_reflections")
+# CPU: the fluid's slices, each with its row of partial sums; more than the threads of a laptop, so
+# that the result does not depend on the thread count (and the pool balances the slices' work)
+SUM_SLICES = 8
 
 
 def _slices(n: int, parts: int):
@@ -73,12 +76,19 @@ class Solver:
         self.mu_max = wp.zeros(n, dtype=float, device=dev)
         self.body_force = wp.zeros(max(self.n_bodies, 1), dtype=wp.vec2, device=dev)
         # Warp's CPU launches run on one thread and release the GIL, so the neighbour passes are split
-        # over threads in disjoint particle ranges. Every particle writes only its own rates; the
-        # body and face-bin force sums, which all particles add to, get one row per thread
-        # (kernels/rates.py) and are reduced after the launch.
-        threads = model.scene.numerics.cpu_threads if wp.get_device(dev).is_cpu else 1
-        self.slices = _slices(n, threads)
-        self.pool = ThreadPoolExecutor(len(self.slices)) if len(self.slices) > 1 else None
+        # into slices, disjoint particle ranges, run on a pool of threads. The rates, body and
+        # face-bin sums that a pair adds to another particle go into one row per slice
+        # (kernels/rates.py), reduced after the launch. The slicing is fixed (SUM_SLICES) whatever
+        # the thread count, so every sum is taken in the same order: 1, 2 or 8 threads give the
+        # same bits. On CUDA one launch covers the fluid and the atomics add across its threads.
+        is_cpu = wp.get_device(dev).is_cpu
+        threads = model.scene.numerics.cpu_threads if is_cpu else 1
+        self.slices = _slices(n, max(SUM_SLICES, threads) if is_cpu else 1)
+        self.pool = ThreadPoolExecutor(threads) if threads > 1 else None
+        rows = len(self.slices)
+        self.drho_rows = wp.zeros((rows, n), dtype=float, device=dev)
+        self.acc_rows = wp.zeros((rows, n), dtype=wp.vec2, device=dev)
+        self.mu_rows = wp.zeros((rows, n), dtype=float, device=dev)
         self.body_force_rows = wp.zeros((len(self.slices), self.body_force.shape[0]), dtype=wp.vec2, device=dev)
         self.wall_force_rows = wp.zeros((len(self.slices), self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
@@ -113,13 +123,18 @@ class Solver:
         m = self.model
         num = m.scene.numerics
         self.neighbours.build(x, v, rho, body)
+        for rows in (self.drho_rows, self.acc_rows, self.mu_rows):
+            rows.zero_()
         if self.has_bodies:
             self.body_force_rows.zero_()
             self.wall_force_rows.zero_()
         inputs = [self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
-                  self.drho_dt, self.accel, self.mu_max, self.body_force_rows, self.body_faces,
+                  self.n_fluid, self.drho_rows, self.acc_rows, self.mu_rows, self.body_force_rows, self.body_faces,
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
         self._launch_sliced(self.rates_kernel, inputs, slot=True)
+        wp.launch(rates.sum_rate_rows, dim=self.n_fluid,
+                  inputs=[self.drho_rows, self.acc_rows, self.mu_rows, m.gravity, self.drho_dt, self.accel,
+                          self.mu_max], device=m.device)
         if self.has_bodies:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
                 wp.launch(reduce.sum_rows, dim=total.shape[0], inputs=[rows, total], device=m.device)
@@ -133,14 +148,18 @@ class Solver:
 
     def _launch_sliced(self, kernel, inputs, slot: bool = False) -> None:
         """One launch per slice of the fluid, on the thread pool; a kernel with `slot` also gets
-        the slice's index, the row of its partial sums."""
+        the slice's index, the row of its partial sums (a kernel without writes only its own
+        particles, so on one thread it runs as one launch)."""
         dev = self.model.device
 
         def args(index: int, first: int) -> list:
             return [*inputs, index, first] if slot else [*inputs, first]
 
         if self.pool is None:
-            wp.launch(kernel, dim=self.n_fluid, inputs=args(0, 0), device=dev)
+            if not slot:
+                wp.launch(kernel, dim=self.n_fluid, inputs=args(0, 0), device=dev)
+            for i, (first, count) in enumerate(self.slices if slot else ()):
+                wp.launch(kernel, dim=count, inputs=args(i, first), device=dev)
             return
         futures = [self.pool.submit(wp.launch, kernel, dim=count, inputs=args(i, first), device=dev)
                    for i, (first, count) in enumerate(self.slices)]

@@ -6,7 +6,7 @@ import warp as wp
 from warpsph.bodies import empty_faces
 from warpsph.initial import lattice, tait_b
 from warpsph.kernels.eos import TaitEOS, tait_pressure  # noqa: F401
-from warpsph.kernels.rates import continuity_momentum_kernel
+from warpsph.kernels.rates import continuity_momentum_kernel, sum_rate_rows
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
 from sph_fixtures import neighbour_set
 
@@ -17,18 +17,88 @@ def _eos(c0=20.0):
     return e
 
 
-def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0):
+def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0,
+           slices=1, with_mu=False):
+    """The kernel as the solver runs it: `slices` launches over contiguous ranges, each adding to
+    its own row, then the rows summed."""
     radius = sm.support * h
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius, eos=_eos())
     n = len(x)
+    rows = [wp.zeros((slices, n), dtype=t) for t in (float, wp.vec2, float)]
     drho = wp.zeros(n, dtype=float)
     acc = wp.zeros(n, dtype=wp.vec2)
     mu = wp.zeros(n, dtype=float)
-    bf = wp.zeros((1, 1), dtype=wp.vec2)
-    wp.launch(continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0), dim=n,
-              inputs=[nb, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), drho, acc, mu, bf,
-                      empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((1, 1), dtype=wp.vec2), 0, 0])
-    return drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
+    bf = wp.zeros((slices, 1), dtype=wp.vec2)
+    kernel = continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0)
+    edges = np.linspace(0, n, slices + 1).astype(int)
+    for slot, (first, last) in enumerate(zip(edges[:-1], edges[1:])):
+        wp.launch(kernel, dim=int(last - first),
+                  inputs=[nb, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), n, *rows, bf,
+                          empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((slices, 1), dtype=wp.vec2),
+                          slot, int(first)])
+    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, wp.vec2(*gravity), drho, acc, mu])
+    out = drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
+    return (*out, mu.numpy().astype(np.float64)) if with_mu else out
+
+
+def _direct_rates(sm_w_grad, x, v, rho, m, p, h, alpha, beta, delta, c_of_rho, gravity, eps=0.01):
+    """Eq. 8, 11-13 (and the delta-SPH term) summed over every ordered pair (a, b) in float64:
+    the reference the one-evaluation-per-pair kernel must reproduce."""
+    e = _eos()
+    d = x[:, None, :] - x[None, :, :]
+    r2 = (d ** 2).sum(-1)
+    r = np.sqrt(r2)
+    inside = (r < 3.0 * h) & (r > 0)
+    grad = d * np.where(inside, sm_w_grad(r, h) / np.where(r > 0, r, 1), 0.0)[..., None]
+    u = v[:, None, :] - v[None, :, :]
+    ug = (u * grad).sum(-1)
+    drho = (m[None, :] * ug).sum(1)
+    ur = (u * d).sum(-1)
+    mu = h * ur / (r2 + eps * h * h)
+    c = c_of_rho(rho)
+    pi = np.where(ur < 0, (-alpha * 0.5 * (c[:, None] + c[None, :]) * mu + beta * mu ** 2)
+                  / (0.5 * (rho[:, None] + rho[None, :])), 0.0)
+    coef = p[:, None] / rho[:, None] ** 2 + p[None, :] / rho[None, :] ** 2 + pi
+    acc = -(m[None, :, None] * coef[..., None] * grad).sum(1) + np.asarray(gravity)
+    if delta > 0:
+        psi = (rho[:, None] - rho[None, :]) - e.rho0 / e.c0 ** 2 * (d @ np.asarray(gravity))
+        drho += 2 * delta * h * e.c0 * ((m / rho)[None, :] * psi * (d * grad).sum(-1) / (r2 + eps * h * h)).sum(1)
+    return drho, acc, np.where(inside, np.abs(mu), 0.0).max(1)
+
+
+@pytest.mark.parametrize("slices", [1, 3])
+@pytest.mark.parametrize("delta", [0.0, 0.1])
+def test_each_pair_once_equals_the_sum_over_every_pair(slices, delta):
+    """The kernel evaluates a fluid pair once (by its lower index) and gives b its share; the
+    result must be the plain double sum of eq. 8 and 11-13 over every ordered pair, to float32
+    round-off, also when the fluid is split into slices whose pairs cross (rows). Catches a wrong
+    sign or mass in b's share of any term (continuity, pressure, artificial viscosity, the
+    density diffusion) and a lost or doubled pair."""
+    from warpsph.kernels.eos import tait_sound_speed  # noqa: F401  (the kernel's c(rho))
+
+    sm = SMOOTHING_FUNCTIONS["gaussian"]
+    rng = np.random.default_rng(7)
+    dx = 0.02
+    x = lattice(0, 0.3, 0, 0.2, dx) + rng.uniform(-0.3, 0.3, (150, 2)) * dx
+    n = len(x)
+    v = rng.normal(0, 0.5, (n, 2))
+    rho = 1000.0 * (1 + rng.uniform(-0.01, 0.01, n))
+    p = rng.uniform(0, 2000, n)
+    m = rho * dx * dx
+    h, g = 1.33 * dx, (0.0, -9.81)
+    drho, acc, mu = _rates(sm, x, v, rho, m, p, h, gravity=g, delta=delta, slices=slices, with_mu=True)
+    e = _eos()
+
+    def gaussian_dw(r, hh):  # dW/dr of paper eq. 4
+        return -2 * (r / hh) * np.exp(-(r / hh) ** 2) / (np.pi * hh ** 3 * (1 - 10 * np.exp(-9.0)))
+
+    def c_of_rho(rr):
+        return e.c0 * (rr / e.rho0) ** ((e.gamma - 1) / 2)
+
+    ref_drho, ref_acc, ref_mu = _direct_rates(gaussian_dw, x, v, rho, m, p, h, 0.1, 0.2, delta, c_of_rho, g)
+    np.testing.assert_allclose(drho, ref_drho, rtol=0, atol=2e-5 * np.abs(ref_drho).max())
+    np.testing.assert_allclose(acc, ref_acc, rtol=0, atol=2e-5 * np.abs(ref_acc).max())
+    np.testing.assert_allclose(mu, ref_mu, rtol=0, atol=2e-5 * ref_mu.max())
 
 
 @pytest.mark.parametrize("name", ["gaussian", "wendland"])

@@ -63,7 +63,8 @@ def test_paper_ghosts_let_the_bottom_layer_sag():
 
 
 def test_two_cpu_threads_give_identical_results():
-    """The neighbour pass split over two threads (disjoint particle ranges) changes nothing."""
+    """The neighbour passes split over two threads change nothing: the fluid's slices and the
+    rows of their sums do not depend on the thread count (solver.SUM_SLICES)."""
     runs = []
     for threads in (1, 2):
         sim, s = _run_tank(0.1, numerics__cpu_threads=threads)

@@ -1,12 +1,12 @@
-"""The CPU thread count changes nothing but round-off: the fluid threads share no writes, and the
-sums every particle adds to (the body force, the face-bin wall pressure) have one row per thread.
+"""The CPU thread count changes nothing, to the bit: the fluid is cut into a fixed number of
+slices (solver.SUM_SLICES) whatever the thread count, and every sum a particle adds to another's
+(the rates of a fluid pair's second particle, the body force, the face-bin wall pressure) goes
+into its slice's row, reduced after the launch in row order.
 
 Warp's CPU atomic_add is a plain read-modify-write, atomic within a launch but not across the
-Python threads that run slices of the fluid at once. When both slices hold particles next to the
-body, an update can be lost and the body force then depends on timing. In the rates kernel the
-colliding read-modify-writes are rare (none seen in 100 evaluations of the immersed block below at
-288 and 1 800 particles on cad36aa); the synthetic kernel below, all contention, loses 30-50 % of
-them through a shared row."""
+Python threads that run slices of the fluid at once: a shared row would lose updates whenever
+two slices add to the same particle or body at the same time, and the result would depend on
+timing. The synthetic kernel below, all contention, loses 30-50 % of them through a shared row."""
 import numpy as np
 import warp as wp
 
@@ -67,7 +67,7 @@ def _immersed_block(threads):
 
 def test_sums_over_threads_lose_no_update_under_contention():
     one, many = _immersed_block(1), _immersed_block(2)
-    assert len(many.solver.slices) == 2
+    assert many.solver.pool is not None and len(many.solver.slices) > 1
     st = many.state
     rng = np.random.default_rng(3)
     rho = st.rho.numpy() * (1.0 + 0.01 * rng.standard_normal(st.rho.shape)).astype(np.float32)
@@ -78,16 +78,14 @@ def test_sums_over_threads_lose_no_update_under_contention():
     assert np.abs(force).max() > 1.0 and np.count_nonzero(np.abs(wall).sum(axis=1)) > 20
     for _ in range(30):  # lost updates need two threads in the same read-modify-write: repeat
         many.solver.eval_rates(st.x, st.v, st.rho, st.body)
-        np.testing.assert_allclose(many.solver.body_force.numpy(), force, rtol=0, atol=1e-5 * np.abs(force).max())
-        np.testing.assert_allclose(many.solver.wall_force.numpy(), wall, rtol=0, atol=1e-5 * np.abs(wall).max())
+        np.testing.assert_array_equal(many.solver.body_force.numpy(), force)
+        np.testing.assert_array_equal(many.solver.wall_force.numpy(), wall)
 
 
 def test_body_force_and_wall_pressure_do_not_depend_on_the_thread_count(tmp_path):
     one, many = _body_series(tmp_path, 1), _body_series(tmp_path, 2)
-    np.testing.assert_array_equal(many["time"], one["time"])  # prescribed motion: same steps
+    np.testing.assert_array_equal(many["time"], one["time"])  # prescribed motion: the same steps
     force = one["force"][:, 1]
     assert force.max() > 50.0  # N/m: the wedge is wet, the comparison means something
-    # float32 sums in another order: round-off of the per-particle terms, not lost updates
-    assert np.max(np.abs(many["force"][:, 1] - force)) <= 1e-5 * np.max(np.abs(force))
-    wall = one["wall_pressure"]
-    assert np.max(np.abs(many["wall_pressure"] - wall)) <= 1e-5 * np.max(np.abs(wall))
+    np.testing.assert_array_equal(many["force"], one["force"])
+    np.testing.assert_array_equal(many["wall_pressure"], one["wall_pressure"])
