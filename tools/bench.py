@@ -216,6 +216,8 @@ def main(argv=None) -> int:
                 if args.pysph_python:
                     for row in pysph_rows(args.pysph_python, settings, work):
                         row.update(info, threads=2)
+                        if row["version"] != "this checkout":
+                            row["commit"] = ""  # the peer's rows: not a warpsph commit
                         print(row, flush=True)
                         update_table([row], args.out.with_suffix(".csv"), KEY)
             finally:
@@ -265,11 +267,13 @@ def time_to_slamming_pressure(table: list[dict]) -> list[dict]:
     for (version, setting, extra), rows in sorted(groups.items()):
         ok = [r for r in rows if abs(float(r["P2_err"])) <= P2_TOLERANCE]
         best = min(ok, key=lambda r: float(r["wall_s"])) if ok else None
+        closest = min(rows, key=lambda r: abs(float(r["P2_err"])))
         out.append({"version": version, "setting": setting, "extra": extra,
                     "cheapest_run_with_P2_within_15pct": f"{best['resolution']} /m" if best else "none measured",
                     "wall_min": round(float(best["wall_s"]) / 60, 2) if best else "",
                     "P2_err": best["P2_err"] if best else
-                    f"best {min(abs(float(r['P2_err'])) for r in rows):.1%} at {max(rows, key=lambda r: float(r['wall_s']))['resolution']} /m"})
+                    f"closest {float(closest['P2_err']):+.1%} at {closest['resolution']} /m "
+                    f"({float(closest['wall_s']) / 60:.1f} min)"})
     return out
 
 

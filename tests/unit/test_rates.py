@@ -41,6 +41,18 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     return (*out, mu.numpy().astype(np.float64)) if with_mu else out
 
 
+def _disordered_fluid(seed: int, width: float, height: float, dx: float):
+    """A jittered lattice with random velocities, densities (1 %) and pressures: x, v, rho, p, m."""
+    rng = np.random.default_rng(seed)
+    x = lattice(0, width, 0, height, dx)
+    x = x + rng.uniform(-0.3, 0.3, x.shape) * dx
+    n = len(x)
+    v = rng.normal(0, 0.5, (n, 2))
+    rho = 1000.0 * (1 + rng.uniform(-0.01, 0.01, n))
+    p = rng.uniform(0, 2000, n)
+    return x, v, rho, p, rho * dx * dx
+
+
 def _direct_rates(sm_w_grad, x, v, rho, m, p, h, alpha, beta, delta, c_of_rho, gravity, eps=0.01):
     """Eq. 8, 11-13 (and the delta-SPH term) summed over every ordered pair (a, b) in float64:
     the reference the one-evaluation-per-pair kernel must reproduce."""
@@ -74,17 +86,9 @@ def test_each_pair_once_equals_the_sum_over_every_pair(slices, delta):
     round-off, also when the fluid is split into slices whose pairs cross (rows). Catches a wrong
     sign or mass in b's share of any term (continuity, pressure, artificial viscosity, the
     density diffusion) and a lost or doubled pair."""
-    from warpsph.kernels.eos import tait_sound_speed  # noqa: F401  (the kernel's c(rho))
-
     sm = SMOOTHING_FUNCTIONS["gaussian"]
-    rng = np.random.default_rng(7)
     dx = 0.02
-    x = lattice(0, 0.3, 0, 0.2, dx) + rng.uniform(-0.3, 0.3, (150, 2)) * dx
-    n = len(x)
-    v = rng.normal(0, 0.5, (n, 2))
-    rho = 1000.0 * (1 + rng.uniform(-0.01, 0.01, n))
-    p = rng.uniform(0, 2000, n)
-    m = rho * dx * dx
+    x, v, rho, p, m = _disordered_fluid(7, 0.3, 0.2, dx)
     h, g = 1.33 * dx, (0.0, -9.81)
     drho, acc, mu = _rates(sm, x, v, rho, m, p, h, gravity=g, delta=delta, slices=slices, with_mu=True)
     e = _eos()
@@ -105,14 +109,8 @@ def test_each_pair_once_equals_the_sum_over_every_pair(slices, delta):
 def test_pair_forces_conserve_momentum(name):
     """sum_a m_a du_a/dt = 0 without gravity and walls: every pair term is antisymmetric."""
     sm = SMOOTHING_FUNCTIONS[name]
-    rng = np.random.default_rng(1)
     dx = 0.02
-    x = lattice(0, 0.4, 0, 0.3, dx) + rng.uniform(-0.3, 0.3, (300, 2)) * dx
-    n = len(x)
-    v = rng.normal(0, 0.5, (n, 2))
-    rho = 1000.0 * (1 + rng.uniform(-0.01, 0.01, n))
-    p = rng.uniform(0, 2000, n)
-    m = rho * dx * dx
+    x, v, rho, p, m = _disordered_fluid(1, 0.4, 0.3, dx)
     _, acc = _rates(sm, x, v, rho, m, p, 1.33 * dx)
     total = (m[:, None] * acc).sum(axis=0)
     scale = (m[:, None] * np.abs(acc)).sum(axis=0)

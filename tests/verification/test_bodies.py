@@ -89,7 +89,8 @@ def test_reusing_the_probe_neighbour_set_changes_nothing():
     keeps it instead of rebuilding it. The run must be bit-identical to one that rebuilds."""
     # c0 = 60 m/s (half the scene's) doubles the step, so 150 steps reach the water
     scene = load_scene_file(scene_path("wedge15"), ["numerics.resolution=40", "numerics.cpu_threads=1",
-                                                    "parameters.gap=0.02", "fluid.sound_speed=60"])
+                                                    "parameters.gap=0.02", "fluid.sound_speed=60",
+                                                    "numerics.profile=paper"])  # predictor-corrector
     reusing, rebuilding = Simulation(scene), Simulation(scene)
     steps = 150  # the apex is 8 mm (a third of dx) into the water by then
     for _ in range(steps):
@@ -103,3 +104,31 @@ def test_reusing_the_probe_neighbour_set_changes_nothing():
     assert reusing.state.body.pos.numpy()[0][1] < scene.fluid.depth - 0.005  # in the water
     assert np.array_equal(reusing.state.x.numpy(), rebuilding.state.x.numpy())
     assert np.array_equal(reusing.state.body.vel.numpy(), rebuilding.state.body.vel.numpy())
+
+
+def test_pec_probes_keep_the_set_of_its_mid_point_evaluation():
+    """pec evaluates only the mid-point y* of a step; its probes sample y* (at t + dt/2) from the
+    set that evaluation built: one build a step (plus two per MLS re-initialisation), and the same
+    values as a sample that rebuilds the set of y*."""
+    scene = load_scene_file(scene_path("wedge15"), ["numerics.resolution=40", "numerics.cpu_threads=1",
+                                                    "parameters.gap=0.02", "fluid.sound_speed=60",
+                                                    "numerics.profile=fast", "run.probe_every=1"])
+    assert scene.numerics.integrator == "pec"
+    keeping, rebuilding = Simulation(scene), Simulation(scene)
+    steps = 150
+    for _ in range(steps):
+        t0 = keeping.state.time
+        keeping.advance()
+        rebuilding.advance()
+        a = keeping.sample_probes()
+        mid, t_mid, _unchanged = rebuilding.integrator.probe_state(rebuilding.state)
+        b = rebuilding.probes.sample(rebuilding.solver, mid, unchanged=False)
+        assert np.array_equal(a, b)
+        assert t0 < keeping.probe_time == t_mid < keeping.state.time
+        assert keeping.probe_time == pytest.approx(0.5 * (t0 + keeping.state.time), rel=1e-12)
+    # the first step's y^0, then y* each step; an MLS re-initialisation builds the state's set,
+    # so the sample after it builds y*'s again
+    reinits = steps // scene.numerics.reinit_every
+    assert keeping.solver.neighbours.builds == 1 + steps + 2 * reinits
+    assert rebuilding.solver.neighbours.builds == keeping.solver.neighbours.builds + steps - reinits
+    assert np.array_equal(keeping.state.x.numpy(), rebuilding.state.x.numpy())
