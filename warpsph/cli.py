@@ -53,9 +53,10 @@ def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool, 
     device = _resolve_device(device)
     out = out or Path("runs") / scene.name
     progress = not quiet and console.is_terminal
-    console.print(f"[bold]{scene.name}[/]: resolution {scene.numerics.resolution:g} /m, "
-                  f"{scene.numerics.smoothing}, {scene.numerics.integrator}, t_end {scene.run.t_end:g} s, "
-                  f"device {device}, output {out}")
+    num = scene.numerics
+    console.print(f"[bold]{scene.name}[/]: resolution {num.resolution:g} /m, profile {num.profile} "
+                  f"({num.smoothing}, h {num.h_over_dx:g} dx, {num.integrator}, CFL {num.cfl:g}), "
+                  f"t_end {scene.run.t_end:g} s, device {device}, output {out}")
     try:
         result = run(scene, out, device=device, progress=progress, overwrite=overwrite, usd=usd)
     except FileExistsError as exc:
