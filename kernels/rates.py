@@ -20,9 +20,9 @@ smoothing function, on whether the scene has viscosity (alpha or beta > 0), dens
 (delta > 0) and bodies, so a scene pays only for the terms it uses. With bodies, the force each
 fluid particle exchanges with a body's ghosts is also binned along the faces (bins of one dx):
 that is the wall pressure consistent with the body force. Those two sums go into row `slot` of
-their arrays, one row per CPU thread: Warp's CPU atomics are atomic within a launch, not across
-the threads that run slices of the fluid at once, so each thread owns a row and the rows are
-summed after the launch (`reduce.sum_rows`).
+their arrays, one row per slice of the fluid: Warp's CPU atomics are atomic within a launch, not
+across the threads that run slices of the fluid at once, so each slice owns a row and the rows
+are summed after the launch (`reduce.sum_rows`).
 
 Each fluid-fluid pair is evaluated once, by the lower index a < b: every term is symmetric or
 antisymmetric in (a, b) (grad_b W_ba = -grad_a W_ab, Pi_ab = Pi_ba, |mu_ab| = |mu_ba|,

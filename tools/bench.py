@@ -41,7 +41,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from tables import cpu_model, update_table
+from tables import cpu_model, markdown_table, read_table, update_table
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results"
@@ -223,15 +223,10 @@ def main(argv=None) -> int:
             finally:
                 if base is not None:
                     subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(base)], check=False)
-    table = read_table(args.out.with_suffix(".csv"))
+    _columns, table = read_table(args.out.with_suffix(".csv"))
     write_markdown(table, args.out.with_suffix(".md"))
     plot(table, args.out.with_suffix(".png"))
     return 0
-
-
-def read_table(path: Path) -> list[dict]:
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
 
 
 def _num(value) -> float | None:
@@ -278,12 +273,7 @@ def time_to_slamming_pressure(table: list[dict]) -> list[dict]:
 
 
 def _markdown(rows: list[dict], columns: list[str] | None = None) -> str:
-    if not rows:
-        return "(none)\n"
-    columns = columns or list(dict.fromkeys(k for r in rows for k in r))
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(str(r.get(k, "")) for k in columns) + " |" for r in rows]
-    return "\n".join(lines) + "\n"
+    return markdown_table(rows, columns) if rows else "(none)\n"
 
 
 def write_markdown(table: list[dict], path: Path) -> None:

@@ -19,11 +19,12 @@ builds give the same file.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import re
 import sys
 from pathlib import Path
+
+from tables import read_table
 
 ROOT = Path(__file__).resolve().parents[1]
 TEMPLATE = ROOT / "docs" / "report.template.md"
@@ -44,12 +45,6 @@ def _show(path: Path) -> str:
     """A path for messages and captions: relative to the repository if inside it."""
     path = Path(path).resolve()
     return path.relative_to(ROOT).as_posix() if path.is_relative_to(ROOT) else str(path)
-
-
-def read_table(path: Path) -> tuple[list[str], list[dict]]:
-    with open(path, newline="") as fh:
-        reader = csv.DictReader(fh)
-        return list(reader.fieldnames or []), [{k: (v or "") for k, v in r.items()} for r in reader]
 
 
 def _cell(text: str) -> str:

@@ -7,6 +7,21 @@ import subprocess
 from pathlib import Path
 
 
+def read_table(path: Path) -> tuple[list[str], list[dict]]:
+    """The columns and rows of a CSV table (empty cells as "")."""
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        return list(reader.fieldnames or []), [{k: (v or "") for k, v in r.items()} for r in reader]
+
+
+def markdown_table(rows: list[dict], columns: list[str] | None = None) -> str:
+    """A Markdown table of dict rows (columns: the given ones, or the union of keys in first-seen order)."""
+    columns = columns or list(dict.fromkeys(k for r in rows for k in r))
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(str(r.get(k, "")) for k in columns) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
 def write_table(rows: list[dict], stem: Path, markdown: bool = True) -> None:
     """stem.csv (and stem.md unless markdown=False) from a list of dict rows (columns: union of keys,
     in first-seen order)."""
@@ -17,10 +32,7 @@ def write_table(rows: list[dict], stem: Path, markdown: bool = True) -> None:
         w.writeheader()
         w.writerows(rows)
     if markdown:
-        with open(f"{stem}.md", "w") as fh:
-            fh.write("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n")
-            for r in rows:
-                fh.write("| " + " | ".join(str(r.get(k, "")) for k in keys) + " |\n")
+        Path(f"{stem}.md").write_text(markdown_table(rows, keys))
     print(f"wrote {stem}.csv" + (f" and {stem}.md" if markdown else ""))
 
 
@@ -36,13 +48,7 @@ def update_table(rows: list[dict], path: Path, key: tuple[str, ...]) -> None:
     table's other rows are kept as they are. Columns: the table's, then new ones in first-seen
     order; a column that a row lacks stays empty. The table is created if it does not exist."""
     path = Path(path)
-    table: list[dict] = []
-    columns: list[str] = []
-    if path.exists():
-        with open(path, newline="") as fh:
-            reader = csv.DictReader(fh)
-            columns = list(reader.fieldnames or [])
-            table = list(reader)
+    columns, table = read_table(path) if path.exists() else ([], [])
     for row in rows:
         new = {k: _cell(v) for k, v in row.items()}
         columns += [k for k in new if k not in columns]

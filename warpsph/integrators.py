@@ -76,6 +76,10 @@ class PredictEvaluateCorrect(PredictorCorrector):
     name = "pec"
     evaluations_per_step = 1
 
+    def __init__(self, solver):
+        super().__init__(solver)
+        self._mid_time = None  # the time of the last step's mid-point y*; none before a step
+
     def rate_arrays(self) -> dict:
         """The last evaluation's rates, which the next predictor uses (saved with a checkpoint)."""
         s = self.solver
@@ -98,7 +102,7 @@ class PredictEvaluateCorrect(PredictorCorrector):
         """The mid-point y* of the last step, at t + dt/2: the only state pec evaluates, so its
         probes cost no neighbour build of their own (and the wall pressure the sensors read, from
         that evaluation, belongs to the same instant). Before the first step: the state itself."""
-        mid = getattr(self, "_mid_time", None)
+        mid = self._mid_time
         if mid is None:
             return state, state.time, False
         return State(x=self.x_half, v=self.v_half, rho=self.rho_half, body=self.body_half, time=mid), mid, True

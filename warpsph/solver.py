@@ -89,8 +89,8 @@ class Solver:
         self.drho_rows = wp.zeros((rows, n), dtype=float, device=dev)
         self.acc_rows = wp.zeros((rows, n), dtype=wp.vec2, device=dev)
         self.mu_rows = wp.zeros((rows, n), dtype=float, device=dev)
-        self.body_force_rows = wp.zeros((len(self.slices), self.body_force.shape[0]), dtype=wp.vec2, device=dev)
-        self.wall_force_rows = wp.zeros((len(self.slices), self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
+        self.body_force_rows = wp.zeros((rows, self.body_force.shape[0]), dtype=wp.vec2, device=dev)
+        self.wall_force_rows = wp.zeros((rows, self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
         self.rho_scratch = wp.zeros(n, dtype=float, device=dev)
         self.used_shepard = wp.zeros(n, dtype=int, device=dev)
@@ -156,10 +156,11 @@ class Solver:
             return [*inputs, index, first] if slot else [*inputs, first]
 
         if self.pool is None:
-            if not slot:
+            if slot:
+                for i, (first, count) in enumerate(self.slices):
+                    wp.launch(kernel, dim=count, inputs=args(i, first), device=dev)
+            else:
                 wp.launch(kernel, dim=self.n_fluid, inputs=args(0, 0), device=dev)
-            for i, (first, count) in enumerate(self.slices if slot else ()):
-                wp.launch(kernel, dim=count, inputs=args(i, first), device=dev)
             return
         futures = [self.pool.submit(wp.launch, kernel, dim=count, inputs=args(i, first), device=dev)
                    for i, (first, count) in enumerate(self.slices)]
