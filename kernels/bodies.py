@@ -1,4 +1,5 @@
 """Rigid bodies: ghost particles about convex polygon faces, and the body's equation of motion.
+(Bodies of any outline use boundary particles instead: kernels/boundary.py.)
 
 Ghosts (paper section 2.6, extended to moving convex bodies). A fluid particle a within the
 support radius of face f is mirrored about the face's line, x_g = x_a - 2 d n. At a vertex whose
@@ -51,6 +52,7 @@ def body_ghost_kernel(hydrostatic: bool):
     def mirror_fluid_about_bodies(
         nb: NeighbourSet,
         faces: BodyFaces,
+        boundary_kind: wp.array(dtype=int),
         body_pos: wp.array(dtype=wp.vec2),
         body_vel: wp.array(dtype=wp.vec2),
         radius: float,
@@ -64,6 +66,8 @@ def body_ghost_kernel(hydrostatic: bool):
         xa = planar(nb.x[a])
         for f in range(faces.p0.shape[0]):
             k = faces.body[f]
+            if boundary_kind[k] != 0:
+                continue  # a body with boundary particles (kernels/boundary.py)
             origin = body_pos[k]
             n = faces.normal[f]
             rel = xa - (origin + faces.p0[f])
@@ -158,24 +162,33 @@ def reflect_out_of_bodies(
     reflections: wp.array(dtype=int),
 ):
     """Impermeability safeguard for bodies, as reflect_through_walls is for the tank: a particle
-    found inside a convex body (at a spray root, a jet particle in tension pulled onto its own
-    ghost) is mirrored out through the face it is least deep behind, and its normal velocity
-    relative to the body is reversed if it points inward. The body takes the opposite impulse
+    found inside a body (crossing number; at a spray root, a jet particle in tension pulled onto
+    its own ghost) is mirrored out through its nearest face, and its normal velocity relative to
+    the body is reversed if it points inward. The body takes the opposite impulse
     (apply_body_impulse), so momentum is kept. Every event is counted and reported."""
     i = wp.tid()
     xi = x[i]
     for k in range(faces.first_face.shape[0]):
-        origin = body_pos[k]
+        p = xi - body_pos[k]
         start = faces.first_face[k]
         nearest = start
-        depth = float(-1.0e30)  # signed distance to the nearest face; < 0 behind every face
+        best = float(1.0e30)
+        crossings = int(0)
         for f in range(start, start + faces.face_count[k]):
-            d = wp.dot(xi - (origin + faces.p0[f]), faces.normal[f])
-            if d > depth:
-                depth = d
+            a = faces.p0[f]
+            t = faces.tangent[f]
+            b = a + faces.length[f] * t
+            if (a[1] > p[1] and b[1] <= p[1]) or (b[1] > p[1] and a[1] <= p[1]):
+                if p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]):
+                    crossings += 1
+            s = wp.clamp(wp.dot(p - a, t), 0.0, faces.length[f])
+            d = wp.length(p - (a + s * t))
+            if d < best:
+                best = d
                 nearest = f
-        if depth < 0.0:
+        if crossings % 2 == 1:
             n = faces.normal[nearest]
+            depth = wp.dot(p - faces.p0[nearest], n)  # < 0: behind the face
             xi = xi - 2.0 * depth * n
             vn = wp.dot(v[i] - body_vel[k], n)
             if vn < 0.0:

@@ -152,7 +152,13 @@ class BodySpec:
     beam: float = spec(0.5, lo=0.0, lo_open=True, doc="wedge: beam (chine to chine) [m]")
     deadrise: float = spec(15.0, lo=0.0, lo_open=True, hi=89.0, doc="wedge: deadrise angle [deg]")
     side_height: float = spec(0.15, lo=0.0, doc="wedge: vertical sides above the chines [m] (0: a bare triangle)")
-    vertices: list[list[float]] = spec(factory=list, doc="polygon: [[x, y], ...] in the body frame [m], counter-clockwise")
+    plate_depth: float = spec(0.0, lo=0.0, doc="wedge: side plates reaching this far below the chines [m] (0: none)")
+    plate_thickness: float = spec(0.02, lo=0.0, lo_open=True, doc="wedge: thickness of the side plates, outboard of the chines [m]")
+    vertices: list[list[float]] = spec(factory=list, doc="polygon: [[x, y], ...] in the body frame [m], counter-clockwise, any simple polygon")
+    vertices_file: str = spec("", doc="polygon: a CSV file of x, y rows [m] instead of vertices (relative to the scene file)")
+    boundary: str = spec("auto", choices=("auto", "mirror", "particles"),
+                         doc="mirror ghosts about the faces (convex bodies), fixed boundary particles with extrapolated "
+                             "pressure (Adami et al. 2012; any polygon), or auto: mirror if convex, else particles")
     position: list[float] = spec(factory=lambda: [0.0, 0.0], doc="world position of the body frame origin at t = 0 [m] (wedge: the apex)")
     motion: str = spec("free_drop", choices=("fixed", "prescribed", "free_drop"),
                        doc="fixed, prescribed (constant velocity) or free_drop (vertical, under gravity and the fluid force)")
@@ -516,12 +522,15 @@ def _list_item(items: list, part: str, where: str):
 # Loading
 # ---------------------------------------------------------------------------------------------
 
-def scene_from_dict(data: dict, overrides: list[str] | tuple = ()) -> Scene:
+def scene_from_dict(data: dict, overrides: list[str] | tuple = (), base_dir: str | Path = ".") -> Scene:
+    """The validated scene of a raw table; `base_dir` is where relative file names in it (a body's
+    vertices_file) are looked up, the scene file's folder."""
     data = copy.deepcopy(data)
     for assignment in overrides:
         apply_override(data, assignment)
     params = _parameters(data.get("parameters", {}), "parameters")
     _apply_profile(data)
+    _read_vertex_files(data, Path(base_dir))
     scene = _build(Scene, data, "", params)
     validate_scene(scene)
     return scene
@@ -536,6 +545,55 @@ def _apply_profile(data: dict) -> None:
     name = numerics.get("profile", "paper")
     if isinstance(name, str) and name in PROFILES:
         data["numerics"] = {**PROFILES[name], **numerics}
+
+
+def _read_vertex_files(data: dict, base_dir: Path) -> None:
+    """A body's vertices_file becomes its vertices (the run's scene.json then holds the polygon
+    itself, so a resumed run does not depend on the file)."""
+    bodies = data.get("bodies", [])
+    if not isinstance(bodies, list):
+        return
+    for i, body in enumerate(bodies):
+        if not isinstance(body, dict) or not body.get("vertices_file"):
+            continue
+        where = f"bodies[{i}].vertices_file"
+        if not isinstance(body["vertices_file"], str):
+            raise SceneError(f"scene field '{where}': expected a file name, got {_show(body['vertices_file'])}")
+        if body.get("vertices"):
+            raise SceneError(f"scene field '{where}': give either vertices or vertices_file, not both")
+        path = (base_dir / body["vertices_file"]).resolve()
+        body["vertices"] = _read_vertex_csv(path, where)
+        body["vertices_file"] = str(path)
+
+
+def _read_vertex_csv(path: Path, where: str) -> list:
+    """Rows of x, y [m]; a first row that is not two numbers is a header; # starts a comment."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SceneError(f"scene field '{where}': cannot read '{path}': {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"scene field '{where}': '{path}' is not UTF-8 text") from None
+    rows = []
+    for line_number, line in enumerate(text.splitlines(), start=1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        cells = [c.strip() for c in line.replace(";", ",").split(",")]
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            if not rows:
+                continue  # a header
+            raise SceneError(f"scene field '{where}': '{path}' line {line_number}: expected two numbers x, y, "
+                             f"got {_show(line)}") from None
+        if len(values) != 2 or not all(math.isfinite(c) for c in values):
+            raise SceneError(f"scene field '{where}': '{path}' line {line_number}: expected two finite numbers "
+                             f"x, y, got {_show(line)}")
+        rows.append(values)
+    if not rows:
+        raise SceneError(f"scene field '{where}': '{path}' holds no x, y rows")
+    return rows
 
 
 def read_scene_data(path: str | Path) -> dict:
@@ -556,7 +614,7 @@ def read_scene_data(path: str | Path) -> dict:
 
 
 def load_scene_file(path: str | Path, overrides: list[str] | tuple = ()) -> Scene:
-    return scene_from_dict(read_scene_data(path), overrides)
+    return scene_from_dict(read_scene_data(path), overrides, base_dir=Path(path).parent)
 
 
 def validate_scene(scene: Scene) -> None:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from .bodies import BodyGeometry, body_geometry, inside_polygon
+from .bodies import BodyGeometry, BoundaryParticles, body_geometry, boundary_particle_set, inside_polygon
 from .config import Scene
 from .initial import initial_fluid, tait_b
 from .kernels.eos import TaitEOS
@@ -49,6 +49,7 @@ class Model:
     box_lo: np.ndarray  # particles outside [box_lo, box_hi] have crossed a wall
     box_hi: np.ndarray
     bodies: BodyGeometry | None = None
+    boundary_particles: BoundaryParticles | None = None  # of the bodies with boundary = particles
     # with a symmetry plane the domain holds half of each body: the whole body's force is (0, 2 F_y)
     force_factor: tuple = (1.0, 1.0)
 
@@ -105,9 +106,13 @@ def build_model(scene: Scene, device: str = "cpu") -> Model:
     nx = int(math.ceil((L + 2 * radius) / radius)) + 1
     ny = int(math.ceil((scene.tank.height + 2 * radius) / radius)) + 1
 
+    boundary_particles = None
+    if bodies is not None and bodies.has_particles:
+        boundary_particles = boundary_particle_set(bodies, dx, radius, bool(scene.tank.symmetric))
+
     return Model(scene=scene, device=device, dx=dx, h=h, radius=radius, smoothing=smoothing,
                  eos=eos, gravity=wp.vec2(0.0, -num.gravity), n_fluid=len(x), initial_x=x,
                  initial_rho=rho, mass=m, wall_names=walls, plane_point=points,
                  plane_normal=normals, corners=corners, plane_no_slip=no_slip, grid_dims=(nx, ny, 1),
                  box_lo=lo, box_hi=hi,
-                 bodies=bodies, force_factor=(0.0, 2.0) if scene.tank.symmetric else (1.0, 1.0))
+                 bodies=bodies, boundary_particles=boundary_particles, force_factor=(0.0, 2.0) if scene.tank.symmetric else (1.0, 1.0))

@@ -1,7 +1,8 @@
 """The neighbour pipeline: fluid state -> neighbour set (fluid copy + ghosts) -> HashGrid.
 
 Every pass over neighbours (rates, MLS, shifting, laminar viscosity, probes) reads the set this
-pipeline builds: the fluid first, then the ghosts of the bodies (paper section 2.6, extended to
+pipeline builds: the fluid first, then the bodies' boundary: their fixed boundary particles
+(kernels/boundary.py) and the mirror ghosts of convex bodies (paper section 2.6, extended to
 moving bodies, kernels/bodies.py), then the ghosts of the walls, which also image the body
 ghosts (kernels/ghosts.py); per-particle P/rho^2 and sound speed (kernels/gather.py); and the
 HashGrid over all of them. A build from the same state arrays as the last one can be skipped once
@@ -16,7 +17,7 @@ import warp as wp
 
 from .bodies import BodyState
 from .kernels import bodies as body_kernels
-from .kernels import gather, ghosts
+from .kernels import boundary, gather, ghosts
 from .kernels.neighbours import OWNER_FLUID, NeighbourSet
 
 GHOST_GROWTH = 1.5
@@ -46,14 +47,27 @@ class Walls:
 
 
 class NeighbourPipeline:
-    def __init__(self, model, walls: Walls, body_faces):
+    def __init__(self, model, walls: Walls, body_faces, body_accel: wp.array | None = None):
+        """`body_accel`: the bodies' accelerations of the last evaluation (boundary particles
+        extrapolate their pressure with it)."""
         self.model = model
         self.walls = walls
         self.body_faces = body_faces
         self.n_fluid = model.n_fluid
         hydrostatic = model.scene.numerics.ghost_pressure == "hydrostatic"
         self.wall_ghost_kernel = ghosts.wall_ghost_kernel(hydrostatic)
-        self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic) if model.bodies is not None else None
+        geom, dev = model.bodies, model.device
+        self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic) if geom is not None and geom.has_mirror else None
+        self.boundary = model.boundary_particles
+        self.n_boundary = len(self.boundary) if self.boundary is not None else 0
+        if geom is not None:
+            self.boundary_kind = wp.array(geom.boundary, dtype=int, device=dev)
+        if self.n_boundary:
+            self.boundary_local = wp.array(self.boundary.local.astype(np.float32), dtype=wp.vec2, device=dev)
+            self.boundary_body = wp.array(self.boundary.body, dtype=int, device=dev)
+            self.boundary_face = wp.array(self.boundary.face, dtype=int, device=dev)
+            self.boundary_pressure_kernel = boundary.boundary_pressure_kernel(model.smoothing)
+            self.body_accel = body_accel
         self.grid = wp.HashGrid(*model.grid_dims, device=model.device)
         self.ghost_counter = wp.zeros(1, dtype=int, device=model.device)
         self.n_ghost = 0
@@ -74,7 +88,7 @@ class NeighbourPipeline:
         perimeter = 2 * (m.scene.tank.length + m.scene.tank.height)
         if m.bodies is not None:
             perimeter += sum(float(np.linalg.norm(np.roll(v, -1, 0) - v, axis=1).sum()) for v in m.bodies.vertices)
-        return int(GHOST_GROWTH * (perimeter / m.dx * layers + 4 * layers * layers)) + 64
+        return int(GHOST_GROWTH * (perimeter / m.dx * layers + 4 * layers * layers + self.n_boundary)) + 64
 
     def _allocate(self, ghost_capacity: int) -> None:
         m, dev, n = self.model, self.model.device, self.n_fluid
@@ -108,15 +122,23 @@ class NeighbourPipeline:
         m = self.model
         wp.launch(gather.gather_fluid, dim=self.n_fluid, inputs=[x, v, rho, m.eos, self.nb], device=m.device)
         while True:
-            n_body = self._mirror_bodies(body) if self.body_ghost_kernel is not None else 0
+            if self.n_boundary:
+                self._place_boundary_particles(body)
+            n_body = self.n_boundary
+            n_body += self._mirror_bodies(body) if self.body_ghost_kernel is not None else 0
             n_wall = self._mirror_walls(n_body) if len(self.walls) else 0
             if n_body + n_wall <= self.ghost_capacity:
                 break
             self._grow(int((n_body + n_wall) * GHOST_GROWTH))
         self.n_body_ghost = n_body
         self.n_ghost = n_body + n_wall
-        wp.launch(gather.particle_terms, dim=self.total, inputs=[m.eos, self.nb], device=m.device)
         self.grid.build(points=self.nb.x[:self.total], radius=m.radius)
+        if self.n_boundary:
+            # eq. 27 of Adami et al. needs the fluid around each boundary particle: after the grid
+            wp.launch(self.boundary_pressure_kernel, dim=self.n_ghost,
+                      inputs=[self.nb, self.boundary_kind, self.body_accel, m.gravity, m.h, m.radius, m.eos,
+                              self.n_fluid], device=m.device)
+        wp.launch(gather.particle_terms, dim=self.total, inputs=[m.eos, self.nb], device=m.device)
         return self.nb
 
     def reuse_once(self) -> None:
@@ -125,12 +147,22 @@ class NeighbourPipeline:
         step, keeps the set instead of rebuilding an identical one."""
         self._reuse_next_build = True
 
+    def _place_boundary_particles(self, body: BodyState) -> None:
+        """The boundary particles take the first ghost slots, a fixed count (kernels/boundary.py)."""
+        m = self.model
+        wp.launch(boundary.place_boundary_particles, dim=self.n_boundary,
+                  inputs=[self.boundary_local, self.boundary_body, self.boundary_face, body.pos, body.vel,
+                          float(m.scene.fluid.density * m.dx * m.dx), float(m.scene.fluid.density),
+                          self.n_fluid, self.nb], device=m.device)
+
     def _mirror_bodies(self, body: BodyState) -> int:
         m = self.model
         self.ghost_counter.zero_()
+        first = self.n_fluid + self.n_boundary
         wp.launch(self.body_ghost_kernel, dim=self.n_fluid,
-                  inputs=[self.nb, self.body_faces, body.pos, body.vel, m.radius, m.eos, m.gravity,
-                          self.n_fluid, self.ghost_counter, self.ghost_capacity], device=m.device)
+                  inputs=[self.nb, self.body_faces, self.boundary_kind, body.pos, body.vel, m.radius, m.eos,
+                          m.gravity, first, self.ghost_counter, self.ghost_capacity - self.n_boundary],
+                  device=m.device)
         return int(self.ghost_counter.numpy()[0])
 
     def _mirror_walls(self, n_body: int) -> int:

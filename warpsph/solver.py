@@ -69,7 +69,8 @@ class Solver:
             self.w_at_dx = float(sm.w(model.dx, model.h))  # the anti-clumping reference W(dx)
 
         self.walls = Walls.of(model)
-        self.neighbours = NeighbourPipeline(model, self.walls, self.body_faces)
+        self.neighbours = NeighbourPipeline(model, self.walls, self.body_faces,
+                                            self.body_accel if self.has_bodies else None)
 
         self.drho_dt = wp.zeros(n, dtype=float, device=dev)
         self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)

@@ -350,6 +350,114 @@ def _score_constant_speed(run: _WedgeRun, metrics: dict, rows: list, plot_path: 
                             beam=beam)
 
 
+# Before the plates wet the side-plate wedge and the plain wedge differ only in summation order
+# (another count of boundary particles orders the neighbour set differently): float32 round-off.
+SECTION_FORCE_TOLERANCE = 0.02
+
+
+def _companion_plain_wedge(scene: dict, out_dir: Path) -> dict:
+    """The plain wedge of a side-plate wedge scene with the same settings (the same boundary
+    particles), run into out_dir unless a completed run is there; its run data."""
+    from .config import scene_from_dict
+    from .runner import run
+
+    h5 = out_dir / "run.h5"
+    if not (h5.is_file() and read_probes(h5)["attrs"].get("status") == "completed"):
+        plain = json.loads(json.dumps(scene))
+        plain["name"] = f"{scene['name']}_plain"
+        body = plain["bodies"][0]
+        body.update(plate_depth=0.0, boundary="particles",
+                    sensors=[s for s in body["sensors"] if s["face"] == 0])
+        run(scene_from_dict(plain), out_dir, progress=False, overwrite=True, usd=False)
+    return read_probes(h5)
+
+
+def validate_wedge_sideplates(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
+    """The side-plate wedge against the plain wedge run with the same settings (run_dir/plain_wedge):
+    the same force until the plates wet; then the plates' slam, reported; no water in the body."""
+    from .validation.sections import WET_PRESSURE_FRACTION, added_faces, force_deviation, wetting_time
+
+    scene, probes = data["attrs"]["scene"], data["probes"]
+    spec = scene["bodies"][0]
+    body = data["bodies"][spec["name"]]
+    depth = scene["fluid"]["depth"]
+    plain = _companion_plain_wedge(scene, run_dir / "plain_wedge")
+    plain_body = plain["bodies"][spec["name"]]
+    t, t_plain = body["time"], plain_body["time"]
+    t_imp, v_imp = _impact(body, depth)
+    plates = added_faces(plain_body["vertices"], body["vertices"])
+    t_wet = wetting_time(t, body["wall_pressure"], body["wall_face_index"], plates,
+                         0.5 * scene["fluid"]["density"] * v_imp * v_imp)
+    t_cmp = t_wet if t_wet is not None else float(t[-1])
+    deviation = force_deviation(t, body["force"][:, 1], t_plain, plain_body["force"][:, 1], t_imp, t_cmp)
+    ok_force = deviation <= SECTION_FORCE_TOLERANCE
+    metrics = {"t_impact": t_imp, "impact_speed": v_imp, "plate_faces": plates,
+               "t_plates_wet_after_impact": None if t_wet is None else t_wet - t_imp,
+               "force_deviation_before_wetting": deviation, "plain_wedge_run": str(run_dir / "plain_wedge")}
+    rows = [("impact time [s] / speed [m/s]", "-", f"{t_imp:.4f} / {v_imp:.3f}", "-", "-")]
+    if t_wet is None:
+        rows.append(("plates wetted", "-", "never in this run", "-", "-"))
+    else:
+        y_wet = float(np.interp(t_wet, t, body["position"][:, 1]))
+        metrics["penetration_at_wetting"] = depth - y_wet
+        rows.append((f"plates wet (a bin at {WET_PRESSURE_FRACTION:.0%} of rho V^2/2): time after impact [ms] / "
+                     f"apex below the still surface [m]", "-",
+                     f"{(t_wet - t_imp) * 1e3:.1f} / {depth - y_wet:.4f}", "-", "-"))
+    rows.append((f"force vs the plain wedge (same settings) until the plates wet: max |dF| / max F", "0",
+                 f"{deviation:.4f}", f"<= {SECTION_FORCE_TOLERANCE}", "pass" if ok_force else "FAIL"))
+    for label, series_t, b in (("side-plate wedge", t, body), ("plain wedge", t_plain, plain_body)):
+        a = moving_average(series_t, b["acceleration"][:, 1], ACCEL_FILTER_S)
+        after = series_t >= t_imp
+        k = int(np.argmax(a[after]))
+        metrics[f"peak_deceleration_{label.replace(' ', '_').replace('-', '_')}"] = float(a[after][k])
+        rows.append((f"{label}: peak deceleration [m/s^2] (5 ms average) / its time after impact [ms]", "-",
+                     f"{a[after][k]:.2f} / {(series_t[after][k] - t_imp) * 1e3:.1f}", "-", "-"))
+    sensors = {}
+    for s in spec["sensors"]:
+        series = moving_average(probes["time"], probes[s["name"]], PRESSURE_FILTER_S)
+        k = int(np.nanargmax(series))
+        sensors[s["name"]] = {"face": s["face"], "distance": s["distance"], "peak_kPa": float(series[k]) / 1e3,
+                              "t_peak_after_impact": float(probes["time"][k] - t_imp)}
+        ref = "-"
+        if s["name"] in plain["probes"]:
+            plain_peak = float(np.nanmax(moving_average(plain["probes"]["time"], plain["probes"][s["name"]],
+                                                        PRESSURE_FILTER_S))) / 1e3
+            sensors[s["name"]]["plain_wedge_peak_kPa"] = plain_peak
+            ref = f"{plain_peak:.1f} (plain wedge)"
+        rows.append((f"sensor {s['name']} (face {s['face']}, {s['distance']} m): peak [kPa] (0.5 ms average) "
+                     f"at [ms] after impact", ref, f"{series[k] / 1e3:.1f} at {(probes['time'][k] - t_imp) * 1e3:.1f}",
+                     "-", "-"))
+    metrics["sensors"] = sensors
+    inside = _particles_inside_at_end(run_dir, body["vertices"])
+    metrics["particles_inside_body_at_end"] = inside
+    rows.append(("fluid particles inside the body at the end", "0", str(inside), "-", "pass" if inside == 0 else "FAIL"))
+    metrics["pass"] = bool(ok_force and inside == 0)
+    if plots:
+        from .plotting import new_figure
+
+        fig = new_figure((7.0, 4.0))
+        ax = fig.subplots()
+        ax.plot((t - t_imp) * 1e3, body["force"][:, 1], label="side-plate wedge")
+        ax.plot((t_plain - t_imp) * 1e3, plain_body["force"][:, 1], label="plain wedge, same settings", lw=0.8)
+        if t_wet is not None:
+            ax.axvline((t_wet - t_imp) * 1e3, color="k", ls="--", lw=0.8, label="plates wet")
+        ax.set(xlabel="time after impact [ms]", ylabel="vertical force [N/m]", title=scene["name"])
+        ax.legend()
+        fig.savefig(run_dir / "sideplates.png", dpi=120)
+    return metrics, rows
+
+
+def _particles_inside_at_end(run_dir: Path, vertices) -> int:
+    import h5py
+
+    from .validation.sections import particles_inside
+
+    with h5py.File(run_dir / "run.h5", "r") as f:
+        frames = f["frames"]
+        last = frames[sorted(frames)[-1]]
+        return particles_inside(last["position"][()], vertices, last["body_position"][()][0])
+
+
 VALIDATIONS = {
     "tank": validate_tank,
     "dambreak": validate_dambreak,
@@ -358,6 +466,7 @@ VALIDATIONS = {
     "wedge25": validate_wedge,
     "wedge15_cv": validate_wedge,
     "wedge25_cv": validate_wedge,
+    "wedge25_sideplates": validate_wedge_sideplates,
 }
 
 

@@ -124,9 +124,15 @@ def test_obtuse_apex_is_filled_once():
 
 @pytest.mark.parametrize("body,fragment", [
     ({"shape": "polygon", "vertices": [[0, 0], [0.1, 0]]}, "at least 3 distinct vertices"),
-    ({"shape": "polygon", "vertices": [[0, 0], [0.1, 0], [0.1, 0], [0, 0.1]]}, "consecutive vertices coincide"),
+    ({"shape": "polygon", "vertices": [[0, 0], [0.1, 0], [0.1, 0], [0, 0.1]]}, "shorter than dx/10"),
     ({"shape": "polygon", "vertices": [[0, 0], [0, 0.1], [0.1, 0]]}, "counter-clockwise"),
-    ({"shape": "polygon", "vertices": [[0, 0], [0.2, 0], [0.1, 0.05], [0.2, 0.1], [0, 0.1]]}, "convex"),
+    ({"shape": "polygon", "vertices": [[0, 0], [0.2, 0], [0.1, 0.05], [0.2, 0.1], [0, 0.1]], "boundary": "mirror"},
+     "'mirror' ghosts need a convex body"),
+    ({"shape": "polygon", "vertices": [[0, 0], [0.2, 0.1], [0.2, 0], [0, 0.1]]}, "crosses itself: edge 0 meets edge 2"),
+    ({"shape": "polygon", "vertices": [[0, 0], [0.1, 0], [0.2, 0]]}, "enclose no area"),
+    ({"shape": "polygon", "vertices": [[0, 0], [0.1, 0], [0.1, 0.001], [0, 0.1]]}, "edge 1 (vertex 1 to 2)"),
+    ({"shape": "wedge", "plate_depth": 0.05, "side_height": 0.0}, "side_height must be > 0"),
+    ({"shape": "wedge", "boundary": "ghosts"}, "choose one of: auto, mirror, particles"),
     ({"shape": "polygon"}, "needs vertices"),
     ({"shape": "wedge", "position": [0.95, 0.55]}, "must lie inside the tank"),
     ({"shape": "wedge", "position": [0.5, 0.45]}, "overlaps the water at t = 0"),
@@ -186,3 +192,129 @@ def test_free_body_takes_the_impulse_of_a_mirrored_particle():
     body_dp = 40.0 * (st.body.vel.numpy()[0][1] - body_v0[1])
     assert fluid_dp == pytest.approx(-m * 1.0, rel=1e-5)
     assert body_dp == pytest.approx(-fluid_dp, rel=1e-4)
+
+
+def _gaussian_w(r, h):
+    q = r / h
+    return np.where(q < 3.0, (np.exp(-q * q) - math.exp(-9.0)) / (math.pi * h * h * (1.0 - 10.0 * math.exp(-9.0))), 0.0)
+
+
+@pytest.mark.parametrize("corner", [1, 2, 3, 0], ids=["plate-meets-wedge", "plate-inner-bottom", "plate-outer-bottom", "apex"])
+def test_boundary_particles_complete_the_kernel_at_every_corner(corner):
+    """Boundary particles of the side-plate wedge (kernels/boundary.py): at fluid points within
+    2.5 dx of a corner (and dx/2 or more from the body), the kernel sum of the boundary particles
+    plus the water around them (a lattice 4x finer than dx, so that its own sum is exact) is 1
+    within 3 %. At the concave corner where the plate meets the wedge a face mirror sees two
+    faces; without the arc of particles about that vertex the sum there drops to 0.93, and with
+    both faces' layers kept in full (no nearest-face split) it reaches 1.06 to 1.45 at the
+    corners."""
+    from warpsph.bodies import body_polygon, boundary_particles, segment_distances
+    from warpsph.config import BodySpec
+
+    dx = 0.01
+    h = 1.33 * dx
+    v = body_polygon(BodySpec(name="w", deadrise=25.0, plate_depth=0.06, plate_thickness=0.05))
+    particles, _face = boundary_particles(v, dx, 3.0 * h)
+    fine = dx / 4
+    g = np.arange(-8 * dx, 8 * dx, fine) + fine / 2
+    gx, gy = np.meshgrid(v[corner][0] + g, v[corner][1] + g)
+    pts = np.column_stack([gx.ravel(), gy.ravel()])
+    water = ~inside_polygon(pts, v)
+    near = water & (segment_distances(pts, v)[0].min(axis=1) >= 0.5 * dx) & (np.linalg.norm(pts - v[corner], axis=1) < 2.5 * dx)
+    assert near.sum() > 10
+    sums = [_gaussian_w(np.linalg.norm(particles - p, axis=1), h).sum() * dx * dx
+            + _gaussian_w(np.linalg.norm(pts[water] - p, axis=1), h).sum() * fine * fine for p in pts[near]]
+    assert np.abs(np.array(sums) - 1.0).max() < 0.03, (min(sums), max(sums))
+
+
+def test_boundary_particles_fill_a_thin_plate_once():
+    """A plate thinner than the kernel radius is filled from both faces without overlap: no two
+    boundary particles closer than dx/2, and about one per dx^2 of its area."""
+    from warpsph.bodies import boundary_particles
+
+    dx = 0.01
+    v = np.array([[0.0, 0.0], [0.03, 0.0], [0.03, 0.2], [0.0, 0.2]])
+    particles, _face = boundary_particles(v, dx, 0.04)
+    d = np.linalg.norm(particles[:, None] - particles[None], axis=2) + np.eye(len(particles))
+    assert d.min() > 0.5 * dx
+    assert len(particles) * dx * dx == pytest.approx(0.03 * 0.2, rel=0.05)
+
+
+HULL_CSV = "x, y   # the section, counter-clockwise\n0, 0\n0.1, 0.05\n0.1, 0.15\n-0.1, 0.15\n-0.1, 0.05\n"
+
+
+def _hull_scene_file(tmp_path, csv_text=HULL_CSV, extra=""):
+    (tmp_path / "sections").mkdir(exist_ok=True)
+    (tmp_path / "sections" / "hull.csv").write_text(csv_text)
+    scene = tmp_path / "drop.toml"
+    scene.write_text('''name = "drop"
+[tank]
+length = 1.0
+height = 1.0
+[fluid]
+width = 1.0
+depth = 0.5
+sound_speed = 22.0
+[numerics]
+resolution = 20.0
+[run]
+t_end = 0.1
+[[bodies]]
+name = "hull"
+shape = "polygon"
+vertices_file = "sections/hull.csv"
+position = [0.5, 0.6]
+''' + extra)
+    return scene
+
+
+def test_a_polygon_from_a_csv_file_is_read_relative_to_the_scene(tmp_path, monkeypatch):
+    """vertices_file: rows of x, y after an optional header, comments after #; the file is found
+    beside the scene file whatever the working directory, and the scene keeps the vertices."""
+    from warpsph.config import load_scene_file
+
+    monkeypatch.chdir("/")
+    scene = load_scene_file(_hull_scene_file(tmp_path))
+    assert scene.bodies[0].vertices == [[0, 0], [0.1, 0.05], [0.1, 0.15], [-0.1, 0.15], [-0.1, 0.05]]
+    assert scene.bodies[0].vertices_file == str(tmp_path / "sections" / "hull.csv")
+
+
+@pytest.mark.parametrize("csv_text,extra,fragment", [
+    (None, "", "cannot read"),
+    ("x, y\n0, 0\n0.1, zero\n", "", "line 3: expected two numbers x, y"),
+    ("0, 0, 1\n0.1, 0.05\n0.1, 0.15\n", "", "line 1: expected two finite numbers"),
+    ("x, y\n", "", "holds no x, y rows"),
+    (HULL_CSV, "vertices = [[0, 0], [1, 0], [0, 1]]\n", "either vertices or vertices_file"),
+    ("0, 0\n-0.1, 0.05\n0.1, 0.05\n", "", "clockwise"),
+])
+def test_bad_vertex_files_name_the_field(tmp_path, csv_text, extra, fragment):
+    from warpsph.config import load_scene_file
+
+    path = _hull_scene_file(tmp_path, csv_text or "", extra)
+    if csv_text is None:
+        (tmp_path / "sections" / "hull.csv").unlink()
+    with pytest.raises(SceneError) as err:
+        load_scene_file(path)
+    assert fragment in str(err.value)
+    assert "bodies[0]" in str(err.value) and "vertices" in str(err.value)
+
+
+def test_a_particle_in_the_arch_of_a_concave_body_is_left_alone():
+    """The impermeability safeguard on a concave body: a particle in the solid beside the arch is
+    mirrored out through its nearest face; one in the water of the arch (inside the body's convex
+    hull, outside the body) is not touched."""
+    arch = [[-0.15, -0.15], [-0.05, -0.15], [-0.05, -0.05], [0.05, -0.05], [0.05, -0.15], [0.15, -0.15],
+            [0.15, 0.15], [-0.15, 0.15]]
+    sim = _box_sim({"name": "arch", "shape": "polygon", "vertices": arch, "position": [0.61, 0.49],
+                    "motion": "fixed", "carve": True})
+    st, dx = sim.state, sim.model.dx
+    x = st.x.numpy()
+    x[0] = [0.61 + 0.1, 0.49 - 0.15 + 0.3 * dx]  # in the solid, 0.3 dx above its bottom face
+    x[1] = [0.61, 0.49 - 0.1]  # in the arch
+    st.x.assign(x)
+    before = x.copy()
+    sim.solver.enforce_impermeability(st.x, st.v, st.body)
+    x = st.x.numpy()
+    assert x[0] == pytest.approx([0.71, 0.49 - 0.15 - 0.3 * dx], abs=1e-6)
+    assert np.array_equal(x[1:], before[1:])
+    assert sim.check_health()["body_reflections"] == 1

@@ -8,19 +8,48 @@ from warpsph.simulation import Simulation
 from sph_fixtures import tank_dict
 
 
-def _box_in_water(res=40.0):
+BOX = [[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]]
+# the box with a 0.1 m x 0.1 m arch cut into its bottom: two concave corners, water inside the arch
+ARCH = [[-0.15, -0.15], [-0.05, -0.15], [-0.05, -0.05], [0.05, -0.05], [0.05, -0.15], [0.15, -0.15],
+        [0.15, 0.15], [-0.15, 0.15]]
+
+
+def _body_in_water(vertices=BOX, boundary="auto", res=40.0):
     d = tank_dict(numerics__resolution=res)
     d["tank"]["length"] = 1.2
     d["fluid"].update(width=1.2, depth=0.5)
-    d["bodies"] = [{"name": "box", "shape": "polygon", "vertices": [[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]],
-                    "position": [0.6, 0.5], "motion": "fixed", "carve": True}]
+    d["bodies"] = [{"name": "box", "shape": "polygon", "vertices": vertices, "position": [0.6, 0.5],
+                    "motion": "fixed", "carve": True, "boundary": boundary}]
     return Simulation(scene_from_dict(d))
 
 
-def test_fixed_body_feels_its_buoyancy_and_pressure_integral_agrees():
-    """A box held half in still water: the momentum-exchange force is rho g x submerged area within
-    2 %, and the integral of the face pressure agrees with it (steady case) within 3 %."""
-    sim = _box_in_water()
+def _hydrostatic_lift(sim) -> float:
+    """The vertical force of the model's own hydrostat (the Tait law's P(depth), initial.py) on
+    the body's faces: -sum P n_y ds, the buoyancy of a body held in still water."""
+    from warpsph.bodies import faces_of
+    from warpsph.initial import eos_hydrostatic_pressure
+
+    m = sim.model
+    f = m.scene.fluid
+    p0, t, n, length = faces_of(m.bodies.vertices[0] + m.bodies.position0[0])
+    s = (np.arange(200) + 0.5) / 200
+    lift = 0.0
+    for a, tf, nf, lf in zip(p0, t, n, length):
+        depth = np.maximum(f.depth - (a[1] + s * lf * tf[1]), 0.0)
+        p = eos_hydrostatic_pressure(depth, f.density, f.sound_speed, f.gamma, m.scene.numerics.gravity)
+        lift -= float(np.mean(p)) * lf * nf[1]
+    return lift
+
+
+@pytest.mark.parametrize("vertices,boundary", [(BOX, "mirror"), (BOX, "particles"), (ARCH, "particles")],
+                         ids=["box-mirror", "box-particles", "arch-particles"])
+def test_fixed_body_feels_its_buoyancy_and_pressure_integral_agrees(vertices, boundary):
+    """A body held half in still water: the momentum-exchange force is the buoyancy of the Tait
+    hydrostat within 2 % (a sign error in the gravity term of the boundary particles' pressure
+    extrapolation is off by 9 %; mirror ghosts left on a particles body double the force),
+    and the integral of the face pressure agrees with it (steady case) within 3 %. The arch's
+    concave corners are where mirror ghosts cannot be used."""
+    sim = _body_in_water(vertices, boundary)
     forces, fp = [], []
     while sim.state.time < 0.8:
         sim.advance()
@@ -28,13 +57,16 @@ def test_fixed_body_feels_its_buoyancy_and_pressure_integral_agrees():
             sim.sample_probes()
             forces.append(sim.probes.bodies.last["force"][0].copy())
             fp.append(sim.probes.bodies.last["force_pressure"][0].copy())
-    buoyancy = 1000.0 * 9.81 * 0.3 * 0.15
+    buoyancy = _hydrostatic_lift(sim)
     f = np.mean(forces, axis=0)
     p = np.mean(fp, axis=0)
-    assert abs(f[1] / buoyancy - 1) < 0.02, f
+    assert abs(f[1] / buoyancy - 1) < 0.02, (f, buoyancy)
     assert abs(f[0]) < 0.01 * buoyancy
     assert abs(p[1] / f[1] - 1) < 0.03, (p, f)
-    assert sim.check_health()["wall_reflections"] == 0
+    health = sim.check_health()
+    assert health["wall_reflections"] == 0
+    if boundary == "particles":
+        assert health["body_reflections"] == 0
 
 
 def test_sensors_move_with_the_body():
@@ -132,3 +164,27 @@ def test_pec_probes_keep_the_set_of_its_mid_point_evaluation():
     assert keeping.solver.neighbours.builds == 1 + steps + 2 * reinits
     assert rebuilding.solver.neighbours.builds == keeping.solver.neighbours.builds + steps - reinits
     assert np.array_equal(keeping.state.x.numpy(), rebuilding.state.x.numpy())
+
+
+def test_side_plate_wedge_is_the_plain_wedge_until_the_plates_wet(tmp_path):
+    """wedge25_sideplates at 50 /m to 30 ms after impact, validated as `warpsph validate` does:
+    until its plates carry load its force is the plain wedge's run with the same settings within
+    2 % (a plate's boundary particles pushing through the air gap, or the concave corner's
+    particles reaching the wedge's water, would show), the plates then wet and carry load (the
+    section's force exceeds the plain wedge's), and no water ends inside the body."""
+    from warpsph.runner import run
+    from warpsph.validate import validate_run
+
+    scene = load_scene_file(scene_path("wedge25_sideplates"),
+                            ["numerics.resolution=50", "parameters.after_impact=0.03", "run.frame_rate=100"])
+    run(scene, tmp_path / "run", progress=False, usd=False)
+    metrics, _rows = validate_run("wedge25_sideplates", tmp_path / "run", plots=False)
+    # at 50 /m the kernel radius (0.08 m) reaches across most of the plates' 0.06 m clearance, so
+    # they take load early (13 ms after impact; 40 /m: 7 ms)
+    assert metrics["t_plates_wet_after_impact"] is not None and metrics["t_plates_wet_after_impact"] > 0.01
+    assert metrics["force_deviation_before_wetting"] <= 0.02
+    assert metrics["particles_inside_body_at_end"] == 0
+    section = metrics["peak_deceleration_side_plate_wedge"]
+    plain = metrics["peak_deceleration_plain_wedge"]
+    assert section > 1.2 * plain, (section, plain)
+    assert metrics["pass"]

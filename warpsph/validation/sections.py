@@ -1,0 +1,58 @@
+"""Hull sections beyond the wedge: what theory allows to check.
+
+A wedge with side plates is the plain wedge until the water reaches the plates: before then the
+two runs see the same wetted faces, so their body forces must agree to round-off (which grows
+once the flow is chaotic, not before the wetting). After it there is no closed-form reference:
+the plates' slam is reported (its peak, its time and the arch pressures), and its convergence
+over resolutions is the check (tools/convergence.py).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+FACE_MATCH = 1.0e-9  # m: two faces are the same segment when their ends agree this closely
+
+
+def added_faces(plain: np.ndarray, section: np.ndarray) -> list[int]:
+    """Faces of `section` (vertex i to i+1) that are not faces of the `plain` outline."""
+    def segments(v):
+        return [(v[i], v[(i + 1) % len(v)]) for i in range(len(v))]
+
+    plain_segments = segments(np.asarray(plain, dtype=float))
+    return [i for i, (a, b) in enumerate(segments(np.asarray(section, dtype=float)))
+            if not any(np.abs(a - p).max() < FACE_MATCH and np.abs(b - q).max() < FACE_MATCH
+                       for p, q in plain_segments)]
+
+
+# A face is wet once a wall-pressure bin on it carries this fraction of the impact's stagnation
+# pressure rho V^2 / 2. Any non-zero bin would not do: the kernel reaches a radius (4 dx) across
+# the air gap, so at coarse resolution the plates "feel" the surface before the apex touches it.
+WET_PRESSURE_FRACTION = 0.05
+
+
+def wetting_time(time: np.ndarray, wall_pressure: np.ndarray, wall_face: np.ndarray, faces: list[int],
+                 stagnation_pressure: float) -> float | None:
+    """First sample at which any bin of `faces` carries WET_PRESSURE_FRACTION of the stagnation
+    pressure (kernels/rates.py bins the exchanged force by face). None if they never wet."""
+    bins = np.isin(wall_face, faces)
+    loaded = np.abs(wall_pressure[:, bins]) > WET_PRESSURE_FRACTION * stagnation_pressure
+    wet = np.flatnonzero(np.any(loaded, axis=1))
+    return float(time[wet[0]]) if wet.size else None
+
+
+def force_deviation(t: np.ndarray, force: np.ndarray, t_ref: np.ndarray, force_ref: np.ndarray,
+                    t0: float, t1: float) -> float:
+    """max |F - F_ref| over [t0, t1] relative to max |F_ref| there (F_ref interpolated onto t)."""
+    window = (t >= t0) & (t <= t1)
+    if not window.any():
+        raise ValueError(f"no samples between {t0:.4f} s and {t1:.4f} s")
+    ref = np.interp(t[window], t_ref, force_ref)
+    scale = float(np.abs(ref).max())
+    return float(np.abs(force[window] - ref).max() / scale) if scale > 0 else 0.0
+
+
+def particles_inside(positions: np.ndarray, vertices: np.ndarray, body_position: np.ndarray) -> int:
+    """Fluid particles inside the body outline at its position (the impermeability count)."""
+    from ..bodies import inside_polygon
+
+    return int(inside_polygon(positions[:, :2], np.asarray(vertices) + np.asarray(body_position)[:2]).sum())
