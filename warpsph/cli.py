@@ -136,6 +136,58 @@ def resume_run(run_dir: Path = typer.Argument(..., help="the output directory of
     console.print(f"done: {result.steps} steps in all, t = {result.sim_time:.6g} s; files in {result.out_dir}")
 
 
+@app.command("strips")
+def strips(file: str = typer.Argument(..., help="a strips file (TOML), or the name of a shipped one: bow3"),
+           out: Optional[Path] = typer.Option(None, "--out", "-o", help="output directory [default: runs/<strips name>]"),
+           jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1,
+                                              help="local processes at once [default: cores / numerics.cpu_threads]"),
+           scheduler: Optional[str] = typer.Option(None, "--scheduler",
+                                                   help="run on the Dask scheduler at this address (extra: cluster)"),
+           local_cluster: Optional[int] = typer.Option(None, "--local-cluster", min=1,
+                                                       help="run on a Dask LocalCluster of N workers (extra: cluster)"),
+           device: str = DEVICE, rerun: bool = typer.Option(False, "--rerun", help="run every section again"),
+           plots: bool = typer.Option(True, "--plots/--no-plots", help="write strips.png (needs matplotlib)")):
+    """Strip theory: run each section of a hull and add up F(t) = sum f_i dx_i and its centre of pressure."""
+    from .strips import load_strips, run_strips, section_dirs, write_outputs
+
+    if scheduler is not None and local_cluster is not None:
+        _fail("give --scheduler ADDRESS or --local-cluster N, not both")
+    try:
+        plan = load_strips(file)
+    except SceneError as exc:
+        _fail(str(exc))
+    device = _resolve_device(device)
+    out = out or Path("runs") / plan.name
+    where = (f"Dask scheduler {scheduler}" if scheduler else f"a Dask LocalCluster of {local_cluster} workers"
+             if local_cluster else "local processes")
+    console.print(f"[bold]{plan.name}[/]: {len(plan.sections)} sections on {where}; output {out}")
+    for section, folder in zip(plan.sections, section_dirs(plan, out)):
+        console.print(f"  {section.name}: x = {section.x:g} m, width {section.width:g} m, V = {section.velocity:g} m/s "
+                      f"-> {folder}")
+
+    def done(name, result):
+        if isinstance(result, BaseException):
+            console.print(f"  [red]{name} failed[/]: {result}")
+        else:
+            console.print(f"  {name}: {result['status']} ({result['wall_time_s']:.1f} s wall)")
+
+    try:
+        result = run_strips(plan, out, device=device, jobs=jobs, scheduler=scheduler,
+                            local_cluster=local_cluster, rerun=rerun, on_done=done)
+    except SceneError as exc:
+        _fail(str(exc))
+    except RuntimeError as exc:
+        _fail(str(exc), code=1)
+    try:
+        written = write_outputs(result, out, plots=plots)
+    except ImportError as exc:
+        written = write_outputs(result, out, plots=False)
+        console.print(f"no plot: {exc}")
+    k = int(result.total_force.argmax())
+    console.print(f"done: peak total force {result.total_force[k]:.1f} N at t = {result.time[k]:.4f} s, centre of "
+                  f"pressure x = {result.centre_of_pressure[k]:.3f} m; files: {', '.join(str(p) for p in written)}")
+
+
 @app.command("validate")
 def validate(name: str = typer.Argument(..., help="a validated scene: " + ", ".join(sorted(__import__("warpsph.validate", fromlist=["VALIDATIONS"]).VALIDATIONS))),
              out: Optional[Path] = OUT, resolution: Optional[float] = RESOLUTION, t_end: Optional[float] = T_END,
