@@ -65,6 +65,17 @@ def headline(name: str, metrics: dict) -> dict:
         return {"front_rms_unshifted": f["rms_rel_Z_unshifted"], "front_best_shift_T": f["best_shift_T"],
                 "front_rms_shifted": f["rms_rel_Z_shifted"],
                 "residual_rms": metrics["residual_height"]["rms_H_unshifted"]}
+    if name in ("wedge25_sideplates", "catamaran"):
+        keys = ("t_wet_after_impact", "penetration_at_wetting", "force_deviation_before_wetting",
+                "peak_deceleration_section", "t_peak_deceleration_section_ms", "added_faces_peak_kPa",
+                "added_faces_t_peak_ms", "particles_inside_body_at_end")
+        out = {k: metrics.get(k) for k in keys}
+        plain = metrics["plain_counterpart"].replace(" ", "_")
+        out["peak_deceleration_plain"] = metrics[f"peak_deceleration_{plain}"]
+        for k, v in metrics["sensors"].items():
+            out[f"{k}_peak_kPa"] = v["peak_kPa"]
+            out[f"{k}_t_peak_ms"] = 1e3 * v["t_peak_after_impact"]
+        return out
     if "free_drop" in metrics:
         fd = metrics["free_drop"]
         out = {"peak_decel_sim": fd["peak_deceleration_sim"], "peak_decel_theory": fd["peak_deceleration_theory"],

@@ -41,7 +41,90 @@ def body_polygon(spec: BodySpec) -> np.ndarray:
         if spec.side_height > 0.0:
             return np.array([[0.0, 0.0], [half, top], [half, deck], [-half, deck], [-half, top]])
         return np.array([[0.0, 0.0], [half, top], [-half, top]])
+    if spec.shape == "catamaran":
+        return catamaran_polygon(spec)
     return np.array(spec.vertices, dtype=float)
+
+
+ARC_STEP_DEG = 5.0  # curved parts become polylines of one face per 5 degrees of arc
+
+
+def _arc(centre, radius: float, start_deg: float, end_deg: float) -> np.ndarray:
+    """Points of a circular arc, counter-clockwise from start to end, both ends included."""
+    count = max(int(np.ceil(abs(end_deg - start_deg) / ARC_STEP_DEG)), 2)
+    a = np.radians(np.linspace(start_deg, end_deg, count + 1))
+    return np.asarray(centre) + radius * np.column_stack([np.cos(a), np.sin(a)])
+
+
+def catamaran_polygon(spec: BodySpec) -> np.ndarray:
+    """A catamaran section, counter-clockwise, origin on the centreline at the level of the keels:
+    two demihulls of `demihull_beam` whose outer sides are the overall `beam` apart (V bottoms of
+    `deadrise`, or round bilges of radius demihull_beam/2), a wet deck `deck_height` above the
+    keels between them, and a rounded centre bow hanging `bow_depth` below the deck: a half
+    circle of `bow_radius` below straight sides (or, when bow_depth < bow_radius, the circle's
+    segment below the deck). The hull rises `side_height` above the deck. Starts at the
+    starboard outer chine, runs up the outer side, across the top, down the port side, under
+    the port demihull, up into the tunnel, along the deck and round the bow."""
+    half, b2 = 0.5 * spec.beam, 0.5 * spec.demihull_beam
+    x_d = half - b2  # demihull centreline
+    round_bilge = spec.demihull_shape == "round"
+    chine = b2 if round_bilge else b2 * math.tan(math.radians(spec.deadrise))
+    deck, top = spec.deck_height, spec.deck_height + spec.side_height
+
+    def bottom(centre_x: float) -> list:  # from the outer or inner chine at the left to the right one
+        if round_bilge:
+            return list(_arc((centre_x, b2), b2, 180.0, 360.0))
+        return [[centre_x - b2, chine], [centre_x, 0.0], [centre_x + b2, chine]]
+
+    pts = [[half, chine], [half, top], [-half, top]]
+    pts += bottom(-x_d)  # (-half, chine) ... (-x_d + b2, chine)
+    pts.append([-x_d + b2, deck])
+    if spec.bow_depth > 0.0:
+        r, d = spec.bow_radius, spec.bow_depth
+        if d >= r:
+            pts.append([-r, deck])
+            pts += list(_arc((0.0, deck - d + r), r, 180.0, 360.0))
+            pts.append([r, deck])
+        else:  # the circle's segment below the deck line
+            cy = deck - d + r
+            theta = math.degrees(math.asin((deck - cy) / r))  # the deck line's angle on the circle
+            pts += list(_arc((0.0, cy), r, 180.0 - theta, 360.0 + theta))
+    pts.append([x_d - b2, deck])
+    pts += bottom(x_d)  # (x_d - b2, chine) ... (half, chine), the first point again
+    v = np.array(pts[:-1], dtype=float)
+    keep = np.ones(len(v), dtype=bool)  # drop a point repeated by joining the pieces
+    keep[1:] = np.linalg.norm(np.diff(v, axis=0), axis=1) > 1e-12
+    return v[keep]
+
+
+def catamaran_problem(spec: BodySpec) -> str | None:
+    """What makes the catamaran's parameters inconsistent, naming the field, or None."""
+    half, b2 = 0.5 * spec.beam, 0.5 * spec.demihull_beam
+    chine = b2 if spec.demihull_shape == "round" else b2 * math.tan(math.radians(spec.deadrise))
+    tunnel = half - 2.0 * b2  # half-width of the tunnel between the demihulls
+    if tunnel <= 0.0:
+        return f"demihull_beam: two demihulls of {spec.demihull_beam} m do not fit in a beam of {spec.beam} m with a tunnel between"
+    if spec.deck_height <= chine:
+        return f"deck_height: {spec.deck_height} m must be above the demihulls' chines ({chine:.4g} m above the keels)"
+    if spec.side_height <= 0.0:
+        return "side_height: the hull above the wet deck must be > 0 (it holds the deck)"
+    if spec.bow_depth > spec.deck_height:
+        return f"bow_depth: {spec.bow_depth} m reaches below the keels (deck_height {spec.deck_height} m)"
+    if spec.bow_depth > 0.0:
+        half_width = spec.bow_radius if spec.bow_depth >= spec.bow_radius else math.sqrt(
+            spec.bow_radius ** 2 - (spec.bow_radius - spec.bow_depth) ** 2)
+        if half_width >= tunnel:
+            return f"bow_radius: a centre bow {2 * half_width:.4g} m wide does not fit the tunnel ({2 * tunnel:.4g} m wide)"
+    return None
+
+
+def sensor_on_outline(vertices: np.ndarray, sensor) -> tuple[int, float]:
+    """(face, distance along it) of a sensor: as given, or the outline's nearest point to `at`."""
+    if sensor.at:
+        dist, s = segment_distances(np.array([sensor.at], dtype=float), vertices)
+        f = int(np.argmin(dist[0]))
+        return f, float(s[0, f])
+    return sensor.face, sensor.distance
 
 
 def _polygon_problem(v: np.ndarray, dx: float) -> str | None:
@@ -158,51 +241,182 @@ def inside_polygon(points: np.ndarray, v: np.ndarray, margin: float = 0.0) -> np
     return inside
 
 
-def boundary_particles(v: np.ndarray, dx: float, depth: float):
-    """Fixed boundary particles filling the body to `depth` below its surface (Adami et al. 2012),
-    in the body frame: layers at (j + 1/2) dx below each face, spaced about dx along it, and arcs
-    of the same radii about each reflex vertex (a concave corner of the body, where the side plate
-    meets the wedge), which the faces' layers do not reach. Each point is kept by the face (or
-    vertex) it is nearest to, so the layers of two faces meeting at a corner neither overlap nor
-    leave a gap, and a body thinner than 2 depth is filled once. Returns the points and, for each,
-    the face it is nearest to (its wall-pressure bins)."""
+LONG_FACE = 2.0  # dx: a face at least this long takes its own row of boundary particles
+
+
+def _arc_candidates(v, n, f: int, depth: float, step: float):
+    """Points `depth` inside reflex vertex f (a concave corner of the body), on the arc between the
+    inward normals of its faces f-1 and f, every `step`, and the nearer face of each; or None
+    where the vertex is not reflex (the faces' layers meet there without a gap)."""
+    m = len(v)
+    g = (f - 1) % m
+    t_g, t_f = -np.array([n[g, 1], -n[g, 0]]), -np.array([n[f, 1], -n[f, 0]])
+    turn = t_g[0] * t_f[1] - t_g[1] * t_f[0]
+    if turn >= 0.0:
+        return None
+    a0 = np.arctan2(-n[g, 1], -n[g, 0])
+    sweep = np.arctan2(turn, float(np.dot(t_g, t_f)))  # < 0: clockwise
+    count = max(int(np.ceil(abs(sweep) * depth / step)), 1)
+    frac = (np.arange(count) + 0.5) / count
+    angles = a0 + sweep * frac
+    return v[f] + depth * np.column_stack([np.cos(angles), np.sin(angles)]), np.where(frac < 0.5, g, f)
+
+
+def _resample_chains(points: np.ndarray, spacing: float, gap: float) -> np.ndarray:
+    """Indices into `points` (ordered along the outline) about `spacing` apart by arc length:
+    each chain of consecutive points (neighbours closer than `gap`) filled evenly, round(L /
+    spacing) points at (k + 1/2) L / count; a chain that closes on itself (a round body) is a
+    loop."""
+    if len(points) == 0:
+        return np.zeros(0, dtype=int)
+    step = np.linalg.norm(np.diff(points, axis=0, append=points[:1]), axis=1)  # i -> i+1, last -> first
+    breaks = np.flatnonzero(step > gap)
+    if breaks.size == 0:  # one loop
+        arc = np.concatenate([[0.0], np.cumsum(step)])
+        count = max(int(round(arc[-1] / spacing)), 1)
+        return np.searchsorted(arc[:-1], np.arange(count) * (arc[-1] / count), side="right") - 1
+    order = np.roll(np.arange(len(points)), -(breaks[0] + 1))  # start just after a break
+    cuts = np.flatnonzero(step[order] > gap)
+    chosen, begin = [], 0
+    for end in cuts:
+        chain = order[begin:end + 1]
+        begin = end + 1
+        arc = np.concatenate([[0.0], np.cumsum(step[chain[:-1]])])
+        length = arc[-1] + np.median(step)  # the chain's points are a step apart, half a step in from its ends
+        count = int(round(length / spacing))
+        if count:
+            targets = (np.arange(count) + 0.5) * (length / count) - 0.5 * np.median(step)
+            chosen.append(chain[np.clip(np.searchsorted(arc, targets), 0, len(chain) - 1)])
+    return np.concatenate(chosen) if chosen else np.zeros(0, dtype=int)
+
+
+CORNER_POINTS = 4  # row points each side of a convex corner between two rows that are re-spaced
+
+
+def _respace_corner(a: np.ndarray, b: np.ndarray, kink: np.ndarray, dx: float):
+    """Two rows meeting at a convex corner (a ends at the bisector, b starts there, the layer's
+    kink on the bisector between them) are cut each at its own spacing, so their last and first
+    points may be anything from 0 to 2 dx apart. The last CORNER_POINTS of a and the first of b
+    are replaced by points evenly spaced (about dx) along the layer between the points that
+    stay: the corner is filled evenly, and only it."""
+    ka, kb = min(CORNER_POINTS, len(a) - 1), min(CORNER_POINTS, len(b) - 1)
+    if ka < 1 or kb < 1:
+        return a, b, np.zeros((0, 2))
+    path = np.vstack([a[-ka - 1:], kink[None], b[:kb + 1]])
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    count = max(int(round(arc[-1] / dx)) - 1, 0)  # points strictly between the two that stay
+    s = np.arange(1, count + 1) * arc[-1] / (count + 1)
+    between = np.column_stack([np.interp(s, arc, path[:, 0]), np.interp(s, arc, path[:, 1])])
+    return a[:-ka], b[kb:], between
+
+
+def _layer(v: np.ndarray, dx: float, depth: float, step: float):
+    """The boundary particles of one layer, `depth` inside the outline, and the face of each.
+
+    A face of LONG_FACE dx or more gets a row at fixed places along it, (i + 1/2) L/N with N =
+    round(L/dx): a face's particles depend on that face alone, so two outlines that share a face
+    share its particles, except near its corners. A run of shorter faces (a curve drawn as a
+    polyline) and the arc about a reflex vertex (a concave corner, where the rows leave a gap)
+    are sampled every `step` and resampled to dx by arc length. Points nearer another face than
+    their own are dropped (past the bisector of a convex corner, across a body thinner than 2
+    depth; a tie goes to the lower face, but an arc's points are at `depth` from both faces of
+    their vertex by construction), and where two rows meet at a convex corner the few points
+    about it are re-spaced (_respace_corner)."""
     p0, t, n, length = faces_of(v)
     m = len(v)
-    layers = max(int(np.ceil(depth / dx - 0.5)), 1)
-    offsets = (np.arange(layers) + 0.5) * dx
-    points, origin = [], []
-    for f in range(m):
-        count = max(int(round(length[f] / dx)), 1)
-        s = (np.arange(count) + 0.5) * (length[f] / count)
-        grid = p0[f] + s[:, None, None] * t[f] - offsets[None, :, None] * n[f]
-        points.append(grid.reshape(-1, 2))
-        origin.append(np.full(count * layers, f))
-    for f in range(m):  # reflex vertex between face f-1 and face f
-        g = (f - 1) % m
-        turn = t[g, 0] * t[f, 1] - t[g, 1] * t[f, 0]
-        if turn >= 0.0:
-            continue
-        a0 = np.arctan2(-n[g, 1], -n[g, 0])
-        sweep = np.arctan2(t[g, 0] * t[f, 1] - t[g, 1] * t[f, 0], float(np.dot(t[g], t[f])))  # < 0: clockwise
-        for r in offsets:
-            count = int(round(abs(sweep) * r / dx))
-            if count < 1:
-                continue
-            angles = a0 + sweep * (np.arange(count) + 0.5) / count
-            points.append(v[f] + r * np.column_stack([np.cos(angles), np.sin(angles)]))
-            # the vertex's points bin with the face whose inward normal they are nearer
-            origin.append(np.where(np.arange(count) + 0.5 < 0.5 * count, g, f) + m)
-    points = np.concatenate(points)
-    origin = np.concatenate(origin)
-    dist, _s = segment_distances(points, v)
-    nearest = dist.min(axis=1)
+    long = length >= LONG_FACE * dx
+    index = np.arange(m)
     tol = 1e-6 * dx
-    from_face = origin < m
-    face = np.where(from_face, origin, origin - m)
-    first_nearest = np.argmax(dist <= nearest[:, None] + tol, axis=1)
-    keep = np.where(from_face, first_nearest == face, nearest >= dist[np.arange(len(points)), face] - tol)
-    keep &= inside_polygon(points, v) & (nearest < depth)
-    return points[keep], face[keep].astype(np.int32)
+
+    def keep(points, face, on_arc):
+        dist = segment_distances(points, v)[0]
+        ok = (dist.min(axis=1) >= depth - tol) & inside_polygon(points, v)
+        adjacent = (np.abs(index[None, :] - face[:, None]) == 1) | (np.abs(index[None, :] - face[:, None]) == m - 1)
+        tie = (dist <= depth + tol) & (index[None, :] < face[:, None]) & ~(adjacent & on_arc[:, None])
+        return ok & ~tie.any(axis=1)
+
+    rows = {}
+    chain_points, chain_faces = [], []
+    run = []  # the current run of dense pieces: (points, faces, on_arc)
+
+    def flush():
+        if run:
+            pts, fcs, arc = (np.concatenate(x) for x in zip(*run))
+            ok = keep(pts, fcs, arc)
+            chosen = _resample_chains(pts[ok], dx, gap=4.0 * step)
+            chain_points.append(pts[ok][chosen])
+            chain_faces.append(fcs[ok][chosen])
+            run.clear()
+
+    first = int(np.argmax(long)) if long.any() else 0  # start at a long face: runs do not wrap
+    for k in range(m):
+        f = (first + k) % m
+        arc = _arc_candidates(v, n, f, depth, step)
+        if arc is not None:
+            if long[(f - 1) % m] or long[f]:  # the arc between two rows is a piece of its own
+                flush()
+            run.append((arc[0], arc[1], np.ones(len(arc[1]), dtype=bool)))
+        if long[f]:
+            flush()
+            count = max(int(round(length[f] / dx)), 1)
+            s = (np.arange(count) + 0.5) * (length[f] / count)
+            pts = p0[f] + s[:, None] * t[f] - depth * n[f]
+            fcs = np.full(count, f)
+            rows[f] = pts[keep(pts, fcs, np.zeros(count, dtype=bool))]
+        else:
+            count = max(int(np.ceil(length[f] / step)), 1)
+            s = (np.arange(count) + 0.5) * (length[f] / count)
+            run.append((p0[f] + s[:, None] * t[f] - depth * n[f], np.full(count, f), np.zeros(count, dtype=bool)))
+    flush()
+    extra_points, extra_faces = [], []
+    for f in range(m):  # convex vertex f between two rows
+        g = (f - 1) % m
+        if g in rows and f in rows and _arc_candidates(v, n, f, depth, step) is None:
+            # where the two faces' offsets by depth cross: x . n_g = p0_g . n_g - depth, and for f
+            lhs = np.array([n[g], n[f]])
+            kink = np.linalg.solve(lhs, [p0[g] @ n[g] - depth, p0[f] @ n[f] - depth]) if abs(np.linalg.det(lhs)) > 1e-12 \
+                else v[f] - depth * n[f]
+            rows[g], rows[f], between = _respace_corner(rows[g], rows[f], kink, dx)
+            near_g = segment_distances(between, v)[0] if len(between) else np.zeros((0, m))
+            extra_points.append(between)
+            extra_faces.append(np.where(near_g[:, g] <= near_g[:, f], g, f) if len(between) else np.zeros(0, dtype=int))
+    points = [rows[f] for f in sorted(rows)] + chain_points + extra_points
+    faces = [np.full(len(rows[f]), f) for f in sorted(rows)] + chain_faces + extra_faces
+    return np.concatenate(points), np.concatenate(faces)
+
+
+def boundary_particles(v: np.ndarray, dx: float, depth: float):
+    """Fixed boundary particles filling the body to `depth` below its surface (Adami et al. 2012),
+    in the body frame: layers at (j + 1/2) dx below the outline, about dx apart along it (_layer),
+    so that the layers of two faces meeting at a corner neither overlap nor leave a gap, a curve
+    is filled at the density of a straight face and a thin part is filled once. Returns the
+    points and, for each, the face it belongs to (its wall-pressure bins)."""
+    layers = max(int(np.ceil(depth / dx - 0.5)), 1)
+    points, faces = [], []
+    for j in range(layers):
+        layer, face = _layer(v, dx, (j + 0.5) * dx, step=0.05 * dx)
+        layer, face = _merge_close(layer, face, MIN_SPACING * dx)
+        points.append(layer)
+        faces.append(face)
+    return np.concatenate(points), np.concatenate(faces).astype(np.int32)
+
+
+MIN_SPACING = 0.25  # dx: two boundary particles of a layer closer than this become one between them
+
+
+def _merge_close(points: np.ndarray, faces: np.ndarray, spacing: float):
+    """Each pair of points closer than `spacing` replaced by its midpoint (the earlier one's face)."""
+    if len(points) == 0:
+        return points, faces
+    close = np.linalg.norm(points[:, None, :] - points[None, :, :], axis=2) < spacing
+    np.fill_diagonal(close, False)
+    merged = points.copy()
+    gone = np.zeros(len(points), dtype=bool)
+    for i, j in zip(*np.nonzero(np.triu(close))):
+        if not gone[i] and not gone[j]:
+            merged[i] = 0.5 * (points[i] + points[j])
+            gone[j] = True
+    return merged[~gone], faces[~gone]
 
 
 def validate_bodies(scene: Scene) -> None:
@@ -217,16 +431,21 @@ def validate_bodies(scene: Scene) -> None:
         where = f"bodies[{i}] ('{b.name}')"
         if b.shape == "polygon" and not b.vertices:
             raise SceneError(f"scene field '{where}.vertices': a polygon body needs vertices [[x, y], ...]")
-        if b.shape == "wedge" and b.vertices:
-            raise SceneError(f"scene field '{where}.vertices': a wedge is given by beam and deadrise; "
+        if b.shape != "polygon" and b.vertices:
+            raise SceneError(f"scene field '{where}.vertices': a {b.shape} is given by its parameters; "
                              f"use shape = 'polygon' for vertices")
         if b.shape == "wedge" and b.plate_depth > 0.0 and b.side_height <= 0.0:
             raise SceneError(f"scene field '{where}.side_height': side plates hang from the sides above the chines; "
                              f"side_height must be > 0 with plate_depth > 0")
+        if b.shape == "catamaran":
+            problem = catamaran_problem(b)
+            if problem:
+                field, text = problem.split(": ", 1)
+                raise SceneError(f"scene field '{where}.{field}': {text}")
         v = body_polygon(b)
         problem = _polygon_problem(v, dx)
         if problem:
-            field = "shape" if b.shape == "wedge" else ("vertices_file" if b.vertices_file else "vertices")
+            field = "vertices" if b.shape == "polygon" and not b.vertices_file else ("vertices_file" if b.vertices_file else "shape")
             raise SceneError(f"scene field '{where}.{field}': {problem}")
         if b.boundary == "mirror" and not is_convex(polygon_vertices(b)):
             raise SceneError(f"scene field '{where}.boundary': 'mirror' ghosts need a convex body, and this outline "
@@ -246,6 +465,13 @@ def validate_bodies(scene: Scene) -> None:
             raise SceneError(f"scene field '{where}.velocity': free_drop is vertical; the x velocity must be 0")
         for j, s in enumerate(b.sensors):
             vs = polygon_vertices(b)
+            if s.at:
+                if len(s.at) != 2:
+                    raise SceneError(f"scene field '{where}.sensors[{j}].at': expected [x, y] in the body frame")
+                continue
+            if s.distance < 0.0:
+                raise SceneError(f"scene field '{where}.sensors[{j}].distance': give the distance along face "
+                                 f"{s.face} (>= 0 m), or `at` = [x, y]")
             if s.face >= len(vs):
                 raise SceneError(f"scene field '{where}.sensors[{j}].face': {s.face}; the body has faces 0..{len(vs) - 1}")
             length = float(np.linalg.norm(vs[(s.face + 1) % len(vs)] - vs[s.face]))

@@ -142,16 +142,24 @@ class ProbeSpec:
 class SensorSpec:
     name: str = spec(doc="sensor name (a probe series /probes/<name>)")
     face: int = spec(0, lo=0, doc="face index: face i runs from vertex i to vertex i+1")
-    distance: float = spec(lo=0.0, doc="distance along the face from its first vertex [m]")
+    distance: float = spec(-1.0, doc="distance along the face from its first vertex [m] (required unless `at`)")
+    at: list[float] = spec(factory=list, doc="[x, y] in the body frame: the sensor sits at the nearest point of the "
+                                              "outline (instead of face and distance; for curved, many-faced sections)")
 
 
 @dataclass(kw_only=True)
 class BodySpec:
     name: str = spec(doc="body name (/body/<name> in run.h5)")
-    shape: str = spec("wedge", choices=("wedge", "polygon"), doc="wedge from beam and deadrise, or vertices")
-    beam: float = spec(0.5, lo=0.0, lo_open=True, doc="wedge: beam (chine to chine) [m]")
-    deadrise: float = spec(15.0, lo=0.0, lo_open=True, hi=89.0, doc="wedge: deadrise angle [deg]")
-    side_height: float = spec(0.15, lo=0.0, doc="wedge: vertical sides above the chines [m] (0: a bare triangle)")
+    shape: str = spec("wedge", choices=("wedge", "polygon", "catamaran"),
+                      doc="wedge from beam and deadrise, polygon from vertices, catamaran from its demihulls, wet deck and centre bow")
+    beam: float = spec(0.5, lo=0.0, lo_open=True, doc="wedge: beam (chine to chine); catamaran: overall beam [m]")
+    deadrise: float = spec(15.0, lo=0.0, lo_open=True, hi=89.0, doc="wedge, V demihulls: deadrise angle [deg]")
+    side_height: float = spec(0.15, lo=0.0, doc="wedge: vertical sides above the chines; catamaran: the hull above its wet deck [m]")
+    demihull_beam: float = spec(0.12, lo=0.0, lo_open=True, doc="catamaran: beam of each demihull [m]")
+    demihull_shape: str = spec("v", choices=("v", "round"), doc="catamaran: V demihulls (deadrise) or round bilges (a half circle)")
+    deck_height: float = spec(0.12, lo=0.0, lo_open=True, doc="catamaran: wet deck above the keels [m]")
+    bow_radius: float = spec(0.05, lo=0.0, lo_open=True, doc="catamaran: radius of the rounded centre bow [m]")
+    bow_depth: float = spec(0.06, lo=0.0, doc="catamaran: how far the centre bow reaches below the wet deck [m] (0: none)")
     plate_depth: float = spec(0.0, lo=0.0, doc="wedge: side plates reaching this far below the chines [m] (0: none)")
     plate_thickness: float = spec(0.02, lo=0.0, lo_open=True, doc="wedge: thickness of the side plates, outboard of the chines [m]")
     vertices: list[list[float]] = spec(factory=list, doc="polygon: [[x, y], ...] in the body frame [m], counter-clockwise, any simple polygon")

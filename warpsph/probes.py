@@ -112,7 +112,7 @@ class BodyMonitor:
     kinematics. `sensor_local` is each sensor's position in the body frame."""
 
     def __init__(self, model):
-        from .bodies import faces_of
+        from .bodies import faces_of, sensor_on_outline
 
         self.model = model
         geom = model.bodies
@@ -123,7 +123,8 @@ class BodyMonitor:
         for k, (spec, verts) in enumerate(zip(model.scene.bodies, geom.vertices)):
             p0, t, n, length = faces_of(verts)
             for sensor in spec.sensors:
-                sensor_local.append(p0[sensor.face] + sensor.distance * t[sensor.face])
+                face, distance = sensor_on_outline(verts, sensor)
+                sensor_local.append(p0[face] + distance * t[face])
                 self.sensor_body.append(k)
             spacing = model.dx / spec.face_samples
             for f in range(len(verts)):
@@ -141,14 +142,24 @@ class BodyMonitor:
 
         first, counts, _total = face_bins(geom, model.dx)
         self.bin_face = np.repeat(np.arange(len(counts)), counts)
-        self.bin_s = np.concatenate([(np.arange(c) + 0.5) * model.dx for c in counts])
+        lengths = np.concatenate([faces_of(v)[3] for v in geom.vertices])
+        # every bin is dx long but the last of a face, which takes what is left (a face shorter
+        # than dx, a step of a curve drawn as a polyline, is one bin of its own length)
+        starts = np.concatenate([np.arange(c) * model.dx for c in counts])
+        self.bin_width = np.minimum(model.dx, lengths[self.bin_face] - starts)
+        self.bin_s = starts + 0.5 * self.bin_width
         normals = np.concatenate([faces_of(v)[2] for v in geom.vertices])
         self.bin_normal = normals[self.bin_face]
         self.bin_first, self.bin_counts = first, counts
         face_base = np.concatenate([[0], np.cumsum([len(v) for v in geom.vertices])[:-1]])
-        self.sensor_face = np.array([face_base[k] + s.face for k, spec in enumerate(model.scene.bodies)
-                                     for s in spec.sensors], dtype=int)
-        self.sensor_s = np.array([s.distance for spec in model.scene.bodies for s in spec.sensors])
+        face_start = np.concatenate([np.concatenate([[0.0], np.cumsum(faces_of(v)[3])[:-1]]) for v in geom.vertices])
+        self.bin_arc = face_start[self.bin_face] + self.bin_s  # position along its body's outline
+        self.face_length = lengths
+        placed = [(k, *sensor_on_outline(geom.vertices[k], s)) for k, spec in enumerate(model.scene.bodies)
+                  for s in spec.sensors]
+        self.sensor_face = np.array([face_base[k] + face for k, face, _s in placed], dtype=int)
+        self.sensor_s = np.array([s for _k, _face, s in placed])
+        self.sensor_arc = face_start[self.sensor_face] + self.sensor_s if placed else np.zeros(0)
         self.bin_body = np.repeat(np.concatenate([[k] * len(v) for k, v in enumerate(geom.vertices)]).astype(int), counts)
         self.sensor_local = np.array(sensor_local, dtype=np.float64).reshape(-1, 2)
         self.face_local = np.array(face_local, dtype=np.float64).reshape(-1, 2)
@@ -169,14 +180,22 @@ class BodyMonitor:
         """Pressure of every wall bin from the force the fluid exchanged with the ghosts there in
         the last evaluation: p = -F_bin . n / bin width. Its integral is the body force."""
         f = loads["wall_force"].numpy().astype(np.float64)
-        return -np.einsum("ij,ij->i", f, self.bin_normal) / self.model.dx
+        return -np.einsum("ij,ij->i", f, self.bin_normal) / self.bin_width
 
     def sensor_pressure(self, bins: np.ndarray) -> np.ndarray:
-        """Sensors interpolate linearly between the bin centres of their face."""
+        """A sensor on a face of 2 dx or more interpolates linearly between the bin centres of its
+        face; on a shorter face (a curve drawn as a polyline, whose steps are shorter than the
+        spacing of the boundary particles that load them) it reads the mean pressure over the
+        bins within dx of it along the outline."""
         out = np.zeros(len(self.sensor_s))
         for i, (f, s) in enumerate(zip(self.sensor_face, self.sensor_s)):
-            a, n = self.bin_first[f], self.bin_counts[f]
-            out[i] = np.interp(s, self.bin_s[a:a + n], bins[a:a + n])
+            if self.face_length[f] >= 2.0 * self.model.dx:
+                a, n = self.bin_first[f], self.bin_counts[f]
+                out[i] = np.interp(s, self.bin_s[a:a + n], bins[a:a + n])
+            else:
+                near = (self.bin_body == self.bin_body[self.bin_first[f]]) & \
+                    (np.abs(self.bin_arc - self.sensor_arc[i]) <= self.model.dx)
+                out[i] = float(np.sum(bins[near] * self.bin_width[near]) / np.sum(self.bin_width[near]))
         return out
 
     def sample(self, solver, nb, state) -> np.ndarray:

@@ -345,7 +345,7 @@ def _on_dask(strips, tasks, scheduler, local_cluster, on_done) -> list:
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
         raise SceneError("running on a Dask cluster needs the optional extra: python -m pip install "
-                         "'warpsph-slamming[cluster]' (dask[distributed])") from None
+                         "'warpsph-slamming[cluster]' (Dask distributed)") from None
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,

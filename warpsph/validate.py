@@ -350,83 +350,126 @@ def _score_constant_speed(run: _WedgeRun, metrics: dict, rows: list, plot_path: 
                             beam=beam)
 
 
-# Before the plates wet the side-plate wedge and the plain wedge differ only in summation order
-# (another count of boundary particles orders the neighbour set differently): float32 round-off.
+# Before the plates (or the wet deck) carry load the section and its plain counterpart differ only
+# in summation order (another count of boundary particles orders the neighbour set differently).
 SECTION_FORCE_TOLERANCE = 0.02
 
 
-def _companion_plain_wedge(scene: dict, out_dir: Path) -> dict:
-    """The plain wedge of a side-plate wedge scene with the same settings (the same boundary
-    particles), run into out_dir unless a completed run is there; its run data."""
+def _plain_counterpart(body: dict) -> tuple[str, dict]:
+    """What a hull section is before its plates or wet deck wet, as body fields: the wedge without
+    its side plates; the catamaran's demihulls alone (no centre bow, the deck raised half way to
+    the top of the hull)."""
+    if body["shape"] == "catamaran":
+        raised = body["deck_height"] + 0.5 * body["side_height"]
+        return "demihulls alone", {"bow_depth": 0.0, "deck_height": raised, "side_height": 0.5 * body["side_height"]}
+    return "plain wedge", {"plate_depth": 0.0}
+
+
+def _companion_run(scene: dict, out_dir: Path) -> dict:
+    """The section's plain counterpart with the same settings (boundary particles too), run into
+    out_dir unless a completed run of that scene is there; its run data. It keeps the sensors on the
+    faces the two outlines share (placed by `at`)."""
+    from .bodies import polygon_vertices, segment_distances, sensor_on_outline
     from .config import scene_from_dict
     from .runner import run
 
     h5 = out_dir / "run.h5"
-    if not (h5.is_file() and read_probes(h5)["attrs"].get("status") == "completed"):
-        plain = json.loads(json.dumps(scene))
-        plain["name"] = f"{scene['name']}_plain"
-        body = plain["bodies"][0]
-        body.update(plate_depth=0.0, boundary="particles",
-                    sensors=[s for s in body["sensors"] if s["face"] == 0])
-        run(scene_from_dict(plain), out_dir, progress=False, overwrite=True, usd=False)
+    plain = json.loads(json.dumps(scene))
+    plain["name"] = f"{scene['name']}_plain"
+    body = plain["bodies"][0]
+    body.update(_plain_counterpart(body)[1], boundary="particles", sensors=[])
+    section_spec = scene_from_dict(scene).bodies[0]
+    plain_vertices = polygon_vertices(scene_from_dict(plain).bodies[0])
+    section_vertices = polygon_vertices(section_spec)
+    for raw, sensor in zip(scene["bodies"][0]["sensors"], section_spec.sensors):
+        face, s = sensor_on_outline(section_vertices, sensor)
+        t = np.roll(section_vertices, -1, axis=0)[face] - section_vertices[face]
+        point = section_vertices[face] + s * t / np.linalg.norm(t)
+        if segment_distances(point[None], plain_vertices)[0].min() < 1e-9:
+            body["sensors"].append({**raw, "face": 0, "distance": -1.0, "at": [float(c) for c in point]})
+    plain = scene_from_dict(plain)
+    done = h5.is_file() and read_probes(h5)["attrs"].get("status") == "completed"
+    if not (done and json.loads((out_dir / "scene.json").read_text()) == plain.to_dict()):
+        run(plain, out_dir, progress=False, overwrite=True, usd=False)
     return read_probes(h5)
 
 
-def validate_wedge_sideplates(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
-    """The side-plate wedge against the plain wedge run with the same settings (run_dir/plain_wedge):
-    the same force until the plates wet; then the plates' slam, reported; no water in the body."""
-    from .validation.sections import WET_PRESSURE_FRACTION, added_faces, force_deviation, wetting_time
+def validate_section(data: dict, run_dir: Path, plots: bool) -> tuple[dict, list]:
+    """A hull section (side-plate wedge, catamaran) against its plain counterpart run with the same
+    settings (run_dir/plain): the same force until the added faces (plates, wet deck, centre bow)
+    carry load; then their slam, reported (its convergence over resolutions is the check,
+    tools/convergence.py); no water inside the body at the end."""
+    from .validation.sections import WET_PRESSURE_FRACTION, added_faces, force_deviation, outline_average, wetting_time
 
     scene, probes = data["attrs"]["scene"], data["probes"]
     spec = scene["bodies"][0]
     body = data["bodies"][spec["name"]]
-    depth = scene["fluid"]["depth"]
-    plain = _companion_plain_wedge(scene, run_dir / "plain_wedge")
+    rho, depth = scene["fluid"]["density"], scene["fluid"]["depth"]
+    plain_label = _plain_counterpart(spec)[0]
+    plain = _companion_run(scene, run_dir / "plain")
     plain_body = plain["bodies"][spec["name"]]
     t, t_plain = body["time"], plain_body["time"]
     t_imp, v_imp = _impact(body, depth)
-    plates = added_faces(plain_body["vertices"], body["vertices"])
-    t_wet = wetting_time(t, body["wall_pressure"], body["wall_face_index"], plates,
-                         0.5 * scene["fluid"]["density"] * v_imp * v_imp)
+    q = 0.5 * rho * v_imp * v_imp
+    added = added_faces(plain_body["vertices"], body["vertices"])
+    t_wet = wetting_time(t, body["wall_pressure"], body["wall_face_index"], added, q)
     t_cmp = t_wet if t_wet is not None else float(t[-1])
     deviation = force_deviation(t, body["force"][:, 1], t_plain, plain_body["force"][:, 1], t_imp, t_cmp)
     ok_force = deviation <= SECTION_FORCE_TOLERANCE
-    metrics = {"t_impact": t_imp, "impact_speed": v_imp, "plate_faces": plates,
-               "t_plates_wet_after_impact": None if t_wet is None else t_wet - t_imp,
-               "force_deviation_before_wetting": deviation, "plain_wedge_run": str(run_dir / "plain_wedge")}
-    rows = [("impact time [s] / speed [m/s]", "-", f"{t_imp:.4f} / {v_imp:.3f}", "-", "-")]
+    metrics = {"t_impact": t_imp, "impact_speed": v_imp, "added_faces": added, "plain_counterpart": plain_label,
+               "t_wet_after_impact": None if t_wet is None else t_wet - t_imp,
+               "force_deviation_before_wetting": deviation, "plain_run": str(run_dir / "plain")}
+    rows = [("impact time [s] / speed [m/s] (the lowest point reaching the still surface)", "-",
+             f"{t_imp:.4f} / {v_imp:.3f}", "-", "-")]
     if t_wet is None:
-        rows.append(("plates wetted", "-", "never in this run", "-", "-"))
+        rows.append(("faces the plain counterpart lacks: wetted", "-", "never in this run", "-", "-"))
     else:
         y_wet = float(np.interp(t_wet, t, body["position"][:, 1]))
         metrics["penetration_at_wetting"] = depth - y_wet
-        rows.append((f"plates wet (a bin at {WET_PRESSURE_FRACTION:.0%} of rho V^2/2): time after impact [ms] / "
-                     f"apex below the still surface [m]", "-",
+        rows.append((f"faces the {plain_label} lacks wet (a bin at {WET_PRESSURE_FRACTION:.0%} of rho V^2/2): "
+                     f"time after impact [ms] / keel below the still surface [m]", "-",
                      f"{(t_wet - t_imp) * 1e3:.1f} / {depth - y_wet:.4f}", "-", "-"))
-    rows.append((f"force vs the plain wedge (same settings) until the plates wet: max |dF| / max F", "0",
+    rows.append((f"force vs the {plain_label} (same settings) until then: max |dF| / max F", "0",
                  f"{deviation:.4f}", f"<= {SECTION_FORCE_TOLERANCE}", "pass" if ok_force else "FAIL"))
-    for label, series_t, b in (("side-plate wedge", t, body), ("plain wedge", t_plain, plain_body)):
+    # the section's peak once the added faces wet (its own slam), the plain counterpart's before
+    for label, series_t, b, window, when in (
+            ("section", t, body, (t_cmp, np.inf), "after the added faces wet"),
+            (plain_label, t_plain, plain_body, (t_imp, t_cmp), "until the section's added faces wet")):
         a = moving_average(series_t, b["acceleration"][:, 1], ACCEL_FILTER_S)
-        after = series_t >= t_imp
-        k = int(np.argmax(a[after]))
-        metrics[f"peak_deceleration_{label.replace(' ', '_').replace('-', '_')}"] = float(a[after][k])
-        rows.append((f"{label}: peak deceleration [m/s^2] (5 ms average) / its time after impact [ms]", "-",
-                     f"{a[after][k]:.2f} / {(series_t[after][k] - t_imp) * 1e3:.1f}", "-", "-"))
+        inside = (series_t >= window[0]) & (series_t <= window[1])
+        if not inside.any():
+            continue
+        k = int(np.argmax(a[inside]))
+        key = label.replace(" ", "_")
+        metrics[f"peak_deceleration_{key}"] = float(a[inside][k])
+        metrics[f"t_peak_deceleration_{key}_ms"] = float(series_t[inside][k] - t_imp) * 1e3
+        rows.append((f"{label}: peak deceleration [m/s^2] (5 ms average) {when} / its time after impact [ms]", "-",
+                     f"{a[inside][k]:.2f} / {(series_t[inside][k] - t_imp) * 1e3:.1f}", "-", "-"))
+    if t_wet is not None:  # the slam of the added faces: their largest wall pressure over dx of outline
+        dx = 1.0 / scene["numerics"]["resolution"]
+        smooth = outline_average(body["wall_pressure"], body["wall_face_index"], body["wall_s"], body["wall_width"],
+                                 body["vertices"], 0.5 * dx)
+        bins = np.flatnonzero(np.isin(body["wall_face_index"], added))
+        p = np.column_stack([moving_average(t, smooth[:, j], PRESSURE_FILTER_S) for j in bins])
+        k, j = np.unravel_index(int(np.argmax(p)), p.shape)
+        metrics["added_faces_peak_kPa"] = float(p[k, j]) / 1e3
+        metrics["added_faces_t_peak_ms"] = float(t[k] - t_imp) * 1e3
+        rows.append(("largest wall pressure on those faces [kPa] (over dx of outline, 0.5 ms average) at [ms] "
+                     "after impact", "-", f"{p[k, j] / 1e3:.1f} at {(t[k] - t_imp) * 1e3:.1f}", "-", "-"))
     sensors = {}
     for s in spec["sensors"]:
         series = moving_average(probes["time"], probes[s["name"]], PRESSURE_FILTER_S)
         k = int(np.nanargmax(series))
-        sensors[s["name"]] = {"face": s["face"], "distance": s["distance"], "peak_kPa": float(series[k]) / 1e3,
-                              "t_peak_after_impact": float(probes["time"][k] - t_imp)}
+        sensors[s["name"]] = {"peak_kPa": float(series[k]) / 1e3, "t_peak_after_impact": float(probes["time"][k] - t_imp)}
         ref = "-"
         if s["name"] in plain["probes"]:
             plain_peak = float(np.nanmax(moving_average(plain["probes"]["time"], plain["probes"][s["name"]],
                                                         PRESSURE_FILTER_S))) / 1e3
-            sensors[s["name"]]["plain_wedge_peak_kPa"] = plain_peak
-            ref = f"{plain_peak:.1f} (plain wedge)"
-        rows.append((f"sensor {s['name']} (face {s['face']}, {s['distance']} m): peak [kPa] (0.5 ms average) "
-                     f"at [ms] after impact", ref, f"{series[k] / 1e3:.1f} at {(probes['time'][k] - t_imp) * 1e3:.1f}",
-                     "-", "-"))
+            sensors[s["name"]]["plain_peak_kPa"] = plain_peak
+            ref = f"{plain_peak:.1f} ({plain_label})"
+        where = f"at {s['at']}" if s.get("at") else f"face {s['face']}, {s['distance']} m"
+        rows.append((f"sensor {s['name']} ({where}): peak [kPa] (0.5 ms average) at [ms] after impact", ref,
+                     f"{series[k] / 1e3:.1f} at {(probes['time'][k] - t_imp) * 1e3:.1f}", "-", "-"))
     metrics["sensors"] = sensors
     inside = _particles_inside_at_end(run_dir, body["vertices"])
     metrics["particles_inside_body_at_end"] = inside
@@ -437,13 +480,13 @@ def validate_wedge_sideplates(data: dict, run_dir: Path, plots: bool) -> tuple[d
 
         fig = new_figure((7.0, 4.0))
         ax = fig.subplots()
-        ax.plot((t - t_imp) * 1e3, body["force"][:, 1], label="side-plate wedge")
-        ax.plot((t_plain - t_imp) * 1e3, plain_body["force"][:, 1], label="plain wedge, same settings", lw=0.8)
+        ax.plot((t - t_imp) * 1e3, body["force"][:, 1], label=scene["name"])
+        ax.plot((t_plain - t_imp) * 1e3, plain_body["force"][:, 1], label=f"{plain_label}, same settings", lw=0.8)
         if t_wet is not None:
-            ax.axvline((t_wet - t_imp) * 1e3, color="k", ls="--", lw=0.8, label="plates wet")
+            ax.axvline((t_wet - t_imp) * 1e3, color="k", ls="--", lw=0.8, label="the added faces wet")
         ax.set(xlabel="time after impact [ms]", ylabel="vertical force [N/m]", title=scene["name"])
         ax.legend()
-        fig.savefig(run_dir / "sideplates.png", dpi=120)
+        fig.savefig(run_dir / "section.png", dpi=120)
     return metrics, rows
 
 
@@ -466,7 +509,8 @@ VALIDATIONS = {
     "wedge25": validate_wedge,
     "wedge15_cv": validate_wedge,
     "wedge25_cv": validate_wedge,
-    "wedge25_sideplates": validate_wedge_sideplates,
+    "wedge25_sideplates": validate_section,
+    "catamaran": validate_section,
 }
 
 

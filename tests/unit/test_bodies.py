@@ -199,28 +199,40 @@ def _gaussian_w(r, h):
     return np.where(q < 3.0, (np.exp(-q * q) - math.exp(-9.0)) / (math.pi * h * h * (1.0 - 10.0 * math.exp(-9.0))), 0.0)
 
 
-@pytest.mark.parametrize("corner", [1, 2, 3, 0], ids=["plate-meets-wedge", "plate-inner-bottom", "plate-outer-bottom", "apex"])
-def test_boundary_particles_complete_the_kernel_at_every_corner(corner):
-    """Boundary particles of the side-plate wedge (kernels/boundary.py): at fluid points within
-    2.5 dx of a corner (and dx/2 or more from the body), the kernel sum of the boundary particles
-    plus the water around them (a lattice 4x finer than dx, so that its own sum is exact) is 1
-    within 3 %. At the concave corner where the plate meets the wedge a face mirror sees two
-    faces; without the arc of particles about that vertex the sum there drops to 0.93, and with
-    both faces' layers kept in full (no nearest-face split) it reaches 1.06 to 1.45 at the
-    corners."""
+SIDE_PLATES = {"name": "w", "deadrise": 25.0, "plate_depth": 0.06, "plate_thickness": 0.05}
+ROUND_CATAMARAN = {"name": "c", "shape": "catamaran", "demihull_shape": "round"}
+V_CATAMARAN = {"name": "c", "shape": "catamaran", "deadrise": 25.0}
+
+
+@pytest.mark.parametrize("body,where", [
+    (SIDE_PLATES, 1), (SIDE_PLATES, 2), (SIDE_PLATES, 3), (SIDE_PLATES, 0),
+    (ROUND_CATAMARAN, (0.19, 0.0)), (ROUND_CATAMARAN, (0.0, 0.06)), (ROUND_CATAMARAN, (0.05, 0.12)),
+    (V_CATAMARAN, (0.13, 0.12)), (V_CATAMARAN, (0.13, 0.028)),
+], ids=["plate-meets-wedge", "plate-inner-bottom", "plate-outer-bottom", "apex", "round-bilge-keel",
+        "bow-bottom", "bow-meets-deck", "deck-meets-demihull", "V-inner-chine"])
+def test_boundary_particles_complete_the_kernel_at_every_corner(body, where):
+    """Boundary particles (kernels/boundary.py) of the side-plate wedge and of catamarans: at
+    fluid points within 2.5 dx of a corner or on a curve (and dx/2 or more from the body), the
+    kernel sum of the boundary particles plus the water around them (a lattice 4x finer than
+    dx, so that its own sum is exact) is 1 within 3 %. At the concave corners (where the plate
+    meets the wedge, the deck a demihull or the bow) a face mirror sees two faces; without the
+    arcs of particles about those vertices the sum there drops to 0.93-0.95; filling each of the
+    5-degree faces of a curve with its own row of particles, however short the face, overfills
+    the round bilge and the bow (sums up to 1.38)."""
     from warpsph.bodies import body_polygon, boundary_particles, segment_distances
     from warpsph.config import BodySpec
 
     dx = 0.01
     h = 1.33 * dx
-    v = body_polygon(BodySpec(name="w", deadrise=25.0, plate_depth=0.06, plate_thickness=0.05))
+    v = body_polygon(BodySpec(**body))
+    centre = v[where] if isinstance(where, int) else np.array(where, dtype=float)
     particles, _face = boundary_particles(v, dx, 3.0 * h)
     fine = dx / 4
     g = np.arange(-8 * dx, 8 * dx, fine) + fine / 2
-    gx, gy = np.meshgrid(v[corner][0] + g, v[corner][1] + g)
+    gx, gy = np.meshgrid(centre[0] + g, centre[1] + g)
     pts = np.column_stack([gx.ravel(), gy.ravel()])
     water = ~inside_polygon(pts, v)
-    near = water & (segment_distances(pts, v)[0].min(axis=1) >= 0.5 * dx) & (np.linalg.norm(pts - v[corner], axis=1) < 2.5 * dx)
+    near = water & (segment_distances(pts, v)[0].min(axis=1) >= 0.5 * dx) & (np.linalg.norm(pts - centre, axis=1) < 2.5 * dx)
     assert near.sum() > 10
     sums = [_gaussian_w(np.linalg.norm(particles - p, axis=1), h).sum() * dx * dx
             + _gaussian_w(np.linalg.norm(pts[water] - p, axis=1), h).sum() * fine * fine for p in pts[near]]

@@ -181,10 +181,32 @@ def test_side_plate_wedge_is_the_plain_wedge_until_the_plates_wet(tmp_path):
     metrics, _rows = validate_run("wedge25_sideplates", tmp_path / "run", plots=False)
     # at 50 /m the kernel radius (0.08 m) reaches across most of the plates' 0.06 m clearance, so
     # they take load early (13 ms after impact; 40 /m: 7 ms)
-    assert metrics["t_plates_wet_after_impact"] is not None and metrics["t_plates_wet_after_impact"] > 0.01
+    assert metrics["t_wet_after_impact"] is not None and metrics["t_wet_after_impact"] > 0.01
     assert metrics["force_deviation_before_wetting"] <= 0.02
     assert metrics["particles_inside_body_at_end"] == 0
-    section = metrics["peak_deceleration_side_plate_wedge"]
+    section = metrics["peak_deceleration_section"]  # after the plates wet
     plain = metrics["peak_deceleration_plain_wedge"]
     assert section > 1.2 * plain, (section, plain)
+    assert metrics["pass"]
+
+
+def test_catamaran_is_its_demihulls_until_the_tunnel_water_meets_the_bow(tmp_path):
+    """catamaran at 50 /m to 60 ms after impact, validated as `warpsph validate` does: until the
+    water rising in the tunnel loads the centre bow or the wet deck, its force is that of the
+    demihulls alone (the same hull without the bow, its deck raised) within 2 %; the wet-deck
+    slam then decelerates it harder than anything before; no water ends inside the body."""
+    from warpsph.runner import run
+    from warpsph.validate import validate_run
+
+    scene = load_scene_file(scene_path("catamaran"),
+                            ["numerics.resolution=50", "parameters.after_impact=0.06", "run.frame_rate=100"])
+    run(scene, tmp_path / "run", progress=False, usd=False)
+    metrics, _rows = validate_run("catamaran", tmp_path / "run", plots=False)
+    # at 50 /m the kernel radius (0.08 m) exceeds the bow's 0.06 m clearance above the keels: the
+    # bow takes load 8 ms after impact, long before the water reaches it (at 100 /m: later)
+    assert metrics["t_wet_after_impact"] is not None and metrics["t_wet_after_impact"] > 0.005
+    assert metrics["force_deviation_before_wetting"] <= 0.02
+    assert metrics["particles_inside_body_at_end"] == 0
+    assert metrics["peak_deceleration_section"] > 2.0 * metrics["peak_deceleration_demihulls_alone"]
+    assert metrics["sensors"]["D1"]["peak_kPa"] > metrics["sensors"]["H1"]["peak_kPa"]
     assert metrics["pass"]

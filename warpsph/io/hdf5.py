@@ -134,7 +134,7 @@ class RunFile:
             self.bodies[name] = series
             local_face = monitor.bin_face[bins] - monitor.bin_face[bins].min()
             self.body_static[name] = {
-                "data": {"wall_face_index": local_face, "wall_s": monitor.bin_s[bins],
+                "data": {"wall_face_index": local_face, "wall_s": monitor.bin_s[bins], "wall_width": monitor.bin_width[bins],
                          "vertices": monitor.model.bodies.vertices[k], "face_index": monitor.face_index[mine],
                          "face_s": monitor.face_s[mine], "face_local": monitor.face_local[mine]},
                 "attrs": {"mass_per_length": float(scene_bodies[name]["mass"])}}

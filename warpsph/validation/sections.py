@@ -1,10 +1,11 @@
 """Hull sections beyond the wedge: what theory allows to check.
 
-A wedge with side plates is the plain wedge until the water reaches the plates: before then the
-two runs see the same wetted faces, so their body forces must agree to round-off (which grows
-once the flow is chaotic, not before the wetting). After it there is no closed-form reference:
-the plates' slam is reported (its peak, its time and the arch pressures), and its convergence
-over resolutions is the check (tools/convergence.py).
+A wedge with side plates is the plain wedge until the water reaches the plates, a catamaran its
+demihulls alone until the water rising in the tunnel reaches the centre bow or the wet deck:
+before then the section and its plain counterpart see the same wetted faces, so their body
+forces must agree to round-off. After it there is no closed-form reference: the slam of the
+added faces is reported (its peak, its time, the sensor pressures), and its convergence over
+resolutions is the check (tools/convergence.py).
 """
 from __future__ import annotations
 
@@ -14,14 +15,16 @@ FACE_MATCH = 1.0e-9  # m: two faces are the same segment when their ends agree t
 
 
 def added_faces(plain: np.ndarray, section: np.ndarray) -> list[int]:
-    """Faces of `section` (vertex i to i+1) that are not faces of the `plain` outline."""
-    def segments(v):
-        return [(v[i], v[(i + 1) % len(v)]) for i in range(len(v))]
+    """Faces of `section` (vertex i to i+1) that do not lie on a face of the `plain` outline (a
+    face is shared if both its ends lie on one face of the plain outline)."""
+    from ..bodies import segment_distances
 
-    plain_segments = segments(np.asarray(plain, dtype=float))
-    return [i for i, (a, b) in enumerate(segments(np.asarray(section, dtype=float)))
-            if not any(np.abs(a - p).max() < FACE_MATCH and np.abs(b - q).max() < FACE_MATCH
-                       for p, q in plain_segments)]
+    section = np.asarray(section, dtype=float)
+    plain = np.asarray(plain, dtype=float)
+    ends = segment_distances(np.vstack([section, np.roll(section, -1, axis=0)]), plain)[0]
+    m = len(section)
+    on_plain = (ends[:m] < FACE_MATCH) & (ends[m:] < FACE_MATCH)  # (faces, plain faces): both ends on it
+    return [i for i in range(m) if not on_plain[i].any()]
 
 
 # A face is wet once a wall-pressure bin on it carries this fraction of the impact's stagnation
@@ -56,3 +59,16 @@ def particles_inside(positions: np.ndarray, vertices: np.ndarray, body_position:
     from ..bodies import inside_polygon
 
     return int(inside_polygon(positions[:, :2], np.asarray(vertices) + np.asarray(body_position)[:2]).sum())
+
+
+def outline_average(wall_pressure: np.ndarray, wall_face: np.ndarray, wall_s: np.ndarray, wall_width: np.ndarray,
+                    vertices: np.ndarray, half_width: float) -> np.ndarray:
+    """The wall pressure averaged over +-half_width along the outline about every bin (weighted by
+    the bins' widths): on a curve drawn as a polyline of steps shorter than the boundary
+    particles' spacing, single bins carry the load of a particle's neighbourhood or none."""
+    from ..bodies import faces_of
+
+    lengths = faces_of(np.asarray(vertices))[3]
+    arc = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])[wall_face] + wall_s
+    window = (np.abs(arc[:, None] - arc[None, :]) <= half_width) * wall_width[None, :]
+    return wall_pressure @ window.T / window.sum(axis=1)
