@@ -100,6 +100,8 @@ def save_checkpoint(sim: Simulation, path, extra: dict) -> None:
             if st.body is not None:
                 f["body_pos"] = st.body.pos.numpy()
                 f["body_vel"] = st.body.vel.numpy()
+                # boundary particles extrapolate their pressure with the last evaluation's acceleration
+                f["body_accel"] = sim.solver.body_accel.numpy()
             for name in REFLECTION_COUNTERS:
                 f[name] = getattr(sim.solver, name).numpy()
             for name, arr in sim.integrator.rate_arrays().items():
@@ -123,6 +125,8 @@ def load_checkpoint(sim: Simulation, path) -> dict:
         if st.body is not None:
             st.body.pos.assign(f["body_pos"][()])
             st.body.vel.assign(f["body_vel"][()])
+            if "body_accel" in f:  # absent in checkpoints written before boundary particles
+                sim.solver.body_accel.assign(f["body_accel"][()])
         for name in REFLECTION_COUNTERS:
             if name in f:  # body_reflections is absent in checkpoints written before the body safeguard
                 getattr(sim.solver, name).assign(f[name][()])

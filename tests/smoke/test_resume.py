@@ -48,6 +48,8 @@ def _series(path):
     # pec carries the last evaluation's rates from step to step: the checkpoint must too
     ("wedge15", ["numerics.resolution=30", "parameters.after_impact=0.02", "run.checkpoint_every=10",
                  "numerics.integrator=pec"]),
+    # boundary particles (a concave body) extrapolate their pressure with the body's last acceleration
+    ("wedge25_sideplates", ["numerics.resolution=30", "parameters.after_impact=0.02", "run.checkpoint_every=10"]),
     # probe names out of alphabetical order: a resume once wrote each series under another's name
     ("dambreak", ["numerics.resolution=16", "run.t_end=0.6", "run.frame_rate=20", "run.checkpoint_every=3",
                   "run.output_interval=0.05"]),

@@ -166,19 +166,25 @@ def test_pec_probes_keep_the_set_of_its_mid_point_evaluation():
     assert np.array_equal(keeping.state.x.numpy(), rebuilding.state.x.numpy())
 
 
+def _validated_section(name, tmp_path, after_impact):
+    """The named section at 50 /m, run and scored as `warpsph validate` does (with its plain
+    counterpart run beside it)."""
+    from warpsph.runner import run
+    from warpsph.validate import validate_run
+
+    scene = load_scene_file(scene_path(name), ["numerics.resolution=50", f"parameters.after_impact={after_impact}",
+                                               "run.frame_rate=100"])
+    run(scene, tmp_path / "run", progress=False, usd=False)
+    return validate_run(name, tmp_path / "run", plots=False)[0]
+
+
 def test_side_plate_wedge_is_the_plain_wedge_until_the_plates_wet(tmp_path):
     """wedge25_sideplates at 50 /m to 30 ms after impact, validated as `warpsph validate` does:
     until its plates carry load its force is the plain wedge's run with the same settings within
     2 % (a plate's boundary particles pushing through the air gap, or the concave corner's
     particles reaching the wedge's water, would show), the plates then wet and carry load (the
     section's force exceeds the plain wedge's), and no water ends inside the body."""
-    from warpsph.runner import run
-    from warpsph.validate import validate_run
-
-    scene = load_scene_file(scene_path("wedge25_sideplates"),
-                            ["numerics.resolution=50", "parameters.after_impact=0.03", "run.frame_rate=100"])
-    run(scene, tmp_path / "run", progress=False, usd=False)
-    metrics, _rows = validate_run("wedge25_sideplates", tmp_path / "run", plots=False)
+    metrics = _validated_section("wedge25_sideplates", tmp_path, after_impact=0.03)
     # at 50 /m the kernel radius (0.08 m) reaches across most of the plates' 0.06 m clearance, so
     # they take load early (13 ms after impact; 40 /m: 7 ms)
     assert metrics["t_wet_after_impact"] is not None and metrics["t_wet_after_impact"] > 0.01
@@ -195,13 +201,7 @@ def test_catamaran_is_its_demihulls_until_the_tunnel_water_meets_the_bow(tmp_pat
     water rising in the tunnel loads the centre bow or the wet deck, its force is that of the
     demihulls alone (the same hull without the bow, its deck raised) within 2 %; the wet-deck
     slam then decelerates it harder than anything before; no water ends inside the body."""
-    from warpsph.runner import run
-    from warpsph.validate import validate_run
-
-    scene = load_scene_file(scene_path("catamaran"),
-                            ["numerics.resolution=50", "parameters.after_impact=0.06", "run.frame_rate=100"])
-    run(scene, tmp_path / "run", progress=False, usd=False)
-    metrics, _rows = validate_run("catamaran", tmp_path / "run", plots=False)
+    metrics = _validated_section("catamaran", tmp_path, after_impact=0.06)
     # at 50 /m the kernel radius (0.08 m) exceeds the bow's 0.06 m clearance above the keels: the
     # bow takes load 8 ms after impact, long before the water reaches it (at 100 /m: later)
     assert metrics["t_wet_after_impact"] is not None and metrics["t_wet_after_impact"] > 0.005
