@@ -369,9 +369,10 @@ def _layer(v: np.ndarray, dx: float, depth: float, step: float):
             run.append((p0[f] + s[:, None] * t[f] - depth * n[f], np.full(count, f), np.zeros(count, dtype=bool)))
     flush()
     extra_points, extra_faces = [], []
-    for f in range(m):  # convex vertex f between two rows
-        g = (f - 1) % m
-        if g in rows and f in rows and _arc_candidates(v, n, f, depth, step) is None:
+    for f in range(m):  # convex vertex f between two rows (two collinear rows already meet evenly:
+        g = (f - 1) % m  # each ends half its spacing from the vertex)
+        straight = abs(t[g, 0] * t[f, 1] - t[g, 1] * t[f, 0]) < 1e-9 and float(np.dot(t[g], t[f])) > 0.0
+        if g in rows and f in rows and not straight and _arc_candidates(v, n, f, depth, step) is None:
             # where the two faces' offsets by depth cross: x . n_g = p0_g . n_g - depth, and for f
             lhs = np.array([n[g], n[f]])
             kink = np.linalg.solve(lhs, [p0[g] @ n[g] - depth, p0[f] @ n[f] - depth]) if abs(np.linalg.det(lhs)) > 1e-12 \

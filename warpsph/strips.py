@@ -43,6 +43,7 @@ SECTION_KEYS = {"name", "x", "width", "velocity", "body", "set"}
 FILE_KEYS = {"name", "description", "base", "set", "sections"}
 SECTIONS_DIR = "sections"
 STRIPS_DIR = Path(__file__).resolve().parent / "scenes" / "strips"
+SCHEDULER_TIMEOUT_S = 10
 
 
 @dataclass
@@ -350,7 +351,13 @@ def _on_dask(strips, tasks, scheduler, local_cluster, on_done) -> list:
     if scheduler is None:
         cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,
                                dashboard_address=None)
-    client = Client(scheduler if scheduler is not None else cluster)
+    try:
+        client = Client(scheduler if scheduler is not None else cluster, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, TimeoutError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise RuntimeError(f"cannot reach the Dask scheduler at {scheduler!r} within {SCHEDULER_TIMEOUT_S} s: "
+                           f"{exc}; no section was run") from None
     try:
         futures = [client.submit(run_section, *task, key=f"warpsph-{strips.name}-{s.name}", pure=False)
                    for s, task in zip(strips.sections, tasks)]

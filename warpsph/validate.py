@@ -357,11 +357,21 @@ SECTION_FORCE_TOLERANCE = 0.02
 
 def _plain_counterpart(body: dict) -> tuple[str, dict]:
     """What a hull section is before its plates or wet deck wet, as body fields: the wedge without
-    its side plates; the catamaran's demihulls alone (no centre bow, the deck raised half way to
-    the top of the hull)."""
+    its side plates; the catamaran's demihulls alone: its outline with the centre bow removed and
+    the deck raised half way to the top of the hull, the demihulls' inner sides keeping a vertex
+    where the deck was, so that their boundary particles below it are the section's own."""
     if body["shape"] == "catamaran":
-        raised = body["deck_height"] + 0.5 * body["side_height"]
-        return "demihulls alone", {"bow_depth": 0.0, "deck_height": raised, "side_height": 0.5 * body["side_height"]}
+        from .bodies import body_polygon
+        from .config import BodySpec
+
+        spec = BodySpec(**{k: v for k, v in body.items() if k != "sensors"})
+        v = body_polygon(spec)
+        inner = 0.5 * spec.beam - spec.demihull_beam  # the tunnel's half-width
+        deck = np.flatnonzero(np.isclose(v[:, 1], spec.deck_height) & np.isclose(np.abs(v[:, 0]), inner))
+        port, starboard = sorted(deck, key=lambda i: v[i, 0])
+        raised = spec.deck_height + 0.5 * spec.side_height
+        outline = [*v[:port + 1], [-inner, raised], [inner, raised], *v[starboard:]]
+        return "demihulls alone", {"shape": "polygon", "vertices": [[float(a), float(b)] for a, b in outline]}
     return "plain wedge", {"plate_depth": 0.0}
 
 

@@ -48,7 +48,8 @@ def test_n_identical_sections_give_n_times_one_sections_force(tmp_path):
 def test_dask_local_cluster_gives_the_local_result(tmp_path):
     pytest.importorskip("distributed")
     sections = [{"name": '"a"', "x": 0.1, "width": 0.2, "velocity": 1.5},
-                {"name": '"b"', "x": 0.3, "width": 0.1, "velocity": 1.3, "body": "{ deadrise = 25.0 }"}]
+                {"name": '"b"', "x": 0.3, "width": 0.1, "velocity": 1.3, "body": "{ deadrise = 25.0 }"},
+                {"name": '"c"', "x": 0.45, "width": 0.2, "velocity": 1.2, "body": "{ deadrise = 20.0 }"}]
     plan = load_strips(str(_strips_file(tmp_path, sections)))
     local = run_strips(plan, tmp_path / "local", jobs=2)
     dask = run_strips(plan, tmp_path / "dask", local_cluster=2)
@@ -129,3 +130,14 @@ def test_cli_runs_a_strips_file_and_writes_its_outputs(tmp_path):
     assert table["total_force_N"].max() > 0
     bad = CliRunner().invoke(app, ["strips", "no_such_hull"])
     assert bad.exit_code == 2 and "does not exist" in bad.output and "bow3" in bad.output
+
+
+def test_an_unreachable_scheduler_is_a_clear_error(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    import warpsph.strips as strips
+
+    monkeypatch.setattr(strips, "SCHEDULER_TIMEOUT_S", 1)
+    plan = load_strips(str(_strips_file(tmp_path, IDENTICAL[:1])))
+    with pytest.raises(RuntimeError, match="cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'.*no section was run"):
+        run_strips(plan, tmp_path / "out", scheduler="tcp://127.0.0.1:9")
+    assert not (tmp_path / "out" / "sections").exists()
