@@ -6,6 +6,7 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from .config import SceneError, load_scene_file, read_scene_data
 from .scenes import scene_names, scene_path
@@ -16,7 +17,7 @@ console = Console(stderr=True, soft_wrap=True)  # no hard wraps: paths stay copy
 
 
 def _fail(message: str, code: int = 2):
-    console.print(f"[bold red]error:[/] {message}")
+    console.print(f"[bold red]error:[/] {escape(message)}")
     raise typer.Exit(code)
 
 
@@ -75,7 +76,7 @@ def _run(scene, out: Optional[Path], device: str, quiet: bool, overwrite: bool, 
             paths = plot_run(result.out_dir)
             console.print(f"plots: {len(paths)} PNGs in {result.out_dir}")
         except ImportError:
-            console.print("no plots: matplotlib is not installed (python -m pip install '.[plot]')")
+            console.print(escape("no plots: matplotlib is not installed (python -m pip install '.[plot]')"))
     return result
 
 
@@ -167,7 +168,7 @@ def strips(file: str = typer.Argument(..., help="a strips file (TOML), or the na
 
     def done(name, result):
         if isinstance(result, BaseException):
-            console.print(f"  [red]{name} failed[/]: {result}")
+            console.print(f"  [red]{name} failed[/]: {escape(str(result))}")
         else:
             console.print(f"  {name}: {result['status']} ({result['wall_time_s']:.1f} s wall)")
 
@@ -182,7 +183,7 @@ def strips(file: str = typer.Argument(..., help="a strips file (TOML), or the na
         written = write_outputs(result, out, plots=plots)
     except ImportError as exc:
         written = write_outputs(result, out, plots=False)
-        console.print(f"no plot: {exc}")
+        console.print(escape(f"no plot: {exc}"))
     k = int(result.total_force.argmax())
     console.print(f"done: peak total force {result.total_force[k]:.1f} N at t = {result.time[k]:.4f} s, centre of "
                   f"pressure x = {result.centre_of_pressure[k]:.3f} m; files: {', '.join(str(p) for p in written)}")
@@ -195,7 +196,6 @@ def validate(name: str = typer.Argument(..., help="a validated scene: " + ", ".j
              rerun: bool = typer.Option(False, "--rerun", help="run again even if DIR/run.h5 exists"),
              plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNGs (needs matplotlib)")):
     """Run a scene (or read an existing --out run) and compare it with its reference data."""
-    from rich.markup import escape
     from rich.table import Table
 
     from .io.hdf5 import read_probes
