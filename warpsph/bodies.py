@@ -127,6 +127,18 @@ def sensor_on_outline(vertices: np.ndarray, sensor) -> tuple[int, float]:
     return sensor.face, sensor.distance
 
 
+def sensor_point(vertices: np.ndarray, sensor) -> np.ndarray:
+    """A sensor's position on the outline, in the body frame."""
+    p0, t, _n, _l = faces_of(vertices)
+    face, distance = sensor_on_outline(vertices, sensor)
+    return p0[face] + distance * t[face]
+
+
+def face_starts(vertices: np.ndarray) -> np.ndarray:
+    """Where each face begins, as a distance along the outline from vertex 0."""
+    return np.concatenate([[0.0], np.cumsum(faces_of(vertices)[3])[:-1]])
+
+
 def _polygon_problem(v: np.ndarray, dx: float) -> str | None:
     """What makes v unusable as a body outline, in words, or None."""
     if v.ndim != 2 or v.shape[1] != 2:
@@ -443,17 +455,17 @@ def validate_bodies(scene: Scene) -> None:
             if problem:
                 field, text = problem.split(": ", 1)
                 raise SceneError(f"scene field '{where}.{field}': {text}")
-        v = body_polygon(b)
-        problem = _polygon_problem(v, dx)
+        problem = _polygon_problem(body_polygon(b), dx)
         if problem:
             field = "vertices" if b.shape == "polygon" and not b.vertices_file else ("vertices_file" if b.vertices_file else "shape")
             raise SceneError(f"scene field '{where}.{field}': {problem}")
-        if b.boundary == "mirror" and not is_convex(polygon_vertices(b)):
+        vs = polygon_vertices(b)
+        if b.boundary == "mirror" and not is_convex(vs):
             raise SceneError(f"scene field '{where}.boundary': 'mirror' ghosts need a convex body, and this outline "
                              f"has a concave corner; allowed here: 'particles' or 'auto'")
         if len(b.position) != 2 or len(b.velocity) != 2:
             raise SceneError(f"scene field '{where}.position/velocity': expected [x, y]")
-        world = polygon_vertices(b) + np.array(b.position)
+        world = vs + np.array(b.position)
         x_lo = -np.inf if t.symmetric else 0.0
         if world[:, 0].min() < x_lo or world[:, 0].max() > t.length or world[:, 1].min() < 0.0:
             raise SceneError(f"scene field '{where}.position': the body spans x [{world[:, 0].min():.4g}, "
@@ -465,7 +477,6 @@ def validate_bodies(scene: Scene) -> None:
         if b.motion == "free_drop" and abs(b.velocity[0]) > 0:
             raise SceneError(f"scene field '{where}.velocity': free_drop is vertical; the x velocity must be 0")
         for j, s in enumerate(b.sensors):
-            vs = polygon_vertices(b)
             if s.at:
                 if len(s.at) != 2:
                     raise SceneError(f"scene field '{where}.sensors[{j}].at': expected [x, y] in the body frame")

@@ -112,7 +112,7 @@ class BodyMonitor:
     kinematics. `sensor_local` is each sensor's position in the body frame."""
 
     def __init__(self, model):
-        from .bodies import faces_of, sensor_on_outline
+        from .bodies import face_starts, faces_of, sensor_on_outline, sensor_point
 
         self.model = model
         geom = model.bodies
@@ -123,8 +123,7 @@ class BodyMonitor:
         for k, (spec, verts) in enumerate(zip(model.scene.bodies, geom.vertices)):
             p0, t, n, length = faces_of(verts)
             for sensor in spec.sensors:
-                face, distance = sensor_on_outline(verts, sensor)
-                sensor_local.append(p0[face] + distance * t[face])
+                sensor_local.append(sensor_point(verts, sensor))
                 self.sensor_body.append(k)
             spacing = model.dx / spec.face_samples
             for f in range(len(verts)):
@@ -152,7 +151,7 @@ class BodyMonitor:
         self.bin_normal = normals[self.bin_face]
         self.bin_first, self.bin_counts = first, counts
         face_base = np.concatenate([[0], np.cumsum([len(v) for v in geom.vertices])[:-1]])
-        face_start = np.concatenate([np.concatenate([[0.0], np.cumsum(faces_of(v)[3])[:-1]]) for v in geom.vertices])
+        face_start = np.concatenate([face_starts(v) for v in geom.vertices])
         self.bin_arc = face_start[self.bin_face] + self.bin_s  # position along its body's outline
         self.face_length = lengths
         placed = [(k, *sensor_on_outline(geom.vertices[k], s)) for k, spec in enumerate(model.scene.bodies)

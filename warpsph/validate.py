@@ -379,7 +379,7 @@ def _companion_run(scene: dict, out_dir: Path) -> dict:
     """The section's plain counterpart with the same settings (boundary particles too), run into
     out_dir unless a completed run of that scene is there; its run data. It keeps the sensors on the
     faces the two outlines share (placed by `at`)."""
-    from .bodies import polygon_vertices, segment_distances, sensor_on_outline
+    from .bodies import polygon_vertices, segment_distances, sensor_point
     from .config import scene_from_dict
     from .runner import run
 
@@ -392,9 +392,7 @@ def _companion_run(scene: dict, out_dir: Path) -> dict:
     plain_vertices = polygon_vertices(scene_from_dict(plain).bodies[0])
     section_vertices = polygon_vertices(section_spec)
     for raw, sensor in zip(scene["bodies"][0]["sensors"], section_spec.sensors):
-        face, s = sensor_on_outline(section_vertices, sensor)
-        t = np.roll(section_vertices, -1, axis=0)[face] - section_vertices[face]
-        point = section_vertices[face] + s * t / np.linalg.norm(t)
+        point = sensor_point(section_vertices, sensor)
         if segment_distances(point[None], plain_vertices)[0].min() < 1e-9:
             body["sensors"].append({**raw, "face": 0, "distance": -1.0, "at": [float(c) for c in point]})
     plain = scene_from_dict(plain)

@@ -66,9 +66,8 @@ def outline_average(wall_pressure: np.ndarray, wall_face: np.ndarray, wall_s: np
     """The wall pressure averaged over +-half_width along the outline about every bin (weighted by
     the bins' widths): on a curve drawn as a polyline of steps shorter than the boundary
     particles' spacing, single bins carry the load of a particle's neighbourhood or none."""
-    from ..bodies import faces_of
+    from ..bodies import face_starts
 
-    lengths = faces_of(np.asarray(vertices))[3]
-    arc = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])[wall_face] + wall_s
+    arc = face_starts(np.asarray(vertices))[wall_face] + wall_s
     window = (np.abs(arc[:, None] - arc[None, :]) <= half_width) * wall_width[None, :]
     return wall_pressure @ window.T / window.sum(axis=1)
