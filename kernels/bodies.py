@@ -39,9 +39,19 @@ class BodyFaces:
     face_count: wp.array(dtype=int)  # per body
     share_prev: wp.array(dtype=int)  # the face before f if they share an obtuse vertex, else -1
     share_next: wp.array(dtype=int)  # the face after f, likewise
+    box_lo: wp.array(dtype=wp.vec2)  # per body: its outline's bounding box, body frame (lets the
+    box_hi: wp.array(dtype=wp.vec2)  # per-particle passes skip a body far from the particle)
     bin_first: wp.array(dtype=int)  # per face: first bin of its wall-pressure bins
     bin_count: wp.array(dtype=int)  # per face: number of bins (each bin_width long)
     bin_width: float
+
+
+@wp.func
+def near_box(faces: BodyFaces, k: int, p: wp.vec2, margin: float) -> bool:
+    """Whether body-frame point p lies in body k's bounding box grown by `margin` (edges included)."""
+    lo = faces.box_lo[k]
+    hi = faces.box_hi[k]
+    return p[0] >= lo[0] - margin and p[0] <= hi[0] + margin and p[1] >= lo[1] - margin and p[1] <= hi[1] + margin
 
 
 @functools.cache
@@ -64,38 +74,42 @@ def body_ghost_kernel(hydrostatic: bool):
     ):
         a = wp.tid()
         xa = planar(nb.x[a])
-        for f in range(faces.p0.shape[0]):
-            k = faces.body[f]
+        for k in range(faces.first_face.shape[0]):
             if boundary_kind[k] != 0:
                 continue  # a body with boundary particles (kernels/boundary.py)
             origin = body_pos[k]
-            n = faces.normal[f]
-            rel = xa - (origin + faces.p0[f])
-            d = wp.dot(rel, n)
-            if d > 0.0 and d < radius:
-                s = wp.dot(rel, faces.tangent[f])
-                if s > -radius and s < faces.length[f] + radius:
-                    xg = xa - 2.0 * d * n
-                    # beyond the bisector of an obtuse vertex the ghost belongs to the neighbour
-                    own = int(1)
-                    # two mirror-image sources land on the bisector itself; a tolerance above
-                    # float32 round-off gives such a ghost to the earlier face only
-                    j = faces.share_prev[f]
-                    if j >= 0:
-                        if wp.dot(xg - (origin + faces.p0[j]), faces.normal[j]) > -d - BISECTOR_TOLERANCE:
-                            own = 0
-                    j = faces.share_next[f]
-                    if j >= 0:
-                        if wp.dot(xg - (origin + faces.p0[j]), faces.normal[j]) > -d + BISECTOR_TOLERANCE:
-                            own = 0
-                    start = faces.first_face[k]
-                    for j2 in range(start, start + faces.face_count[k]):
-                        if wp.dot(xg - (origin + faces.p0[j2]), faces.normal[j2]) >= 0.0:
-                            own = 0
-                    if own == 1:
-                        state = wp.static(ghost_state)(eos, gravity, xa, xg, nb.rho[a], nb.p[a])
-                        vg = reflect_velocity(nb.v[a], body_vel[k], n)
-                        emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], nb.m[a], k, f)
+            # a ghost needs the particle within radius of a face's line and extent, so within
+            # sqrt(2) radius of the body's box along each axis
+            if not near_box(faces, k, xa - origin, 1.5 * radius):
+                continue
+            start = faces.first_face[k]
+            for f in range(start, start + faces.face_count[k]):
+                n = faces.normal[f]
+                rel = xa - (origin + faces.p0[f])
+                d = wp.dot(rel, n)
+                if d > 0.0 and d < radius:
+                    s = wp.dot(rel, faces.tangent[f])
+                    if s > -radius and s < faces.length[f] + radius:
+                        xg = xa - 2.0 * d * n
+                        # beyond the bisector of an obtuse vertex the ghost belongs to the neighbour
+                        own = int(1)
+                        # two mirror-image sources land on the bisector itself; a tolerance above
+                        # float32 round-off gives such a ghost to the earlier face only
+                        j = faces.share_prev[f]
+                        if j >= 0:
+                            if wp.dot(xg - (origin + faces.p0[j]), faces.normal[j]) > -d - BISECTOR_TOLERANCE:
+                                own = 0
+                        j = faces.share_next[f]
+                        if j >= 0:
+                            if wp.dot(xg - (origin + faces.p0[j]), faces.normal[j]) > -d + BISECTOR_TOLERANCE:
+                                own = 0
+                        for j2 in range(start, start + faces.face_count[k]):
+                            if wp.dot(xg - (origin + faces.p0[j2]), faces.normal[j2]) >= 0.0:
+                                own = 0
+                        if own == 1:
+                            state = wp.static(ghost_state)(eos, gravity, xa, xg, nb.rho[a], nb.p[a])
+                            vg = reflect_velocity(nb.v[a], body_vel[k], n)
+                            emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], nb.m[a], k, f)
 
     return mirror_fluid_about_bodies
 
@@ -170,6 +184,8 @@ def reflect_out_of_bodies(
     xi = x[i]
     for k in range(faces.first_face.shape[0]):
         p = xi - body_pos[k]
+        if not near_box(faces, k, p, 0.0):
+            continue  # outside the bounding box: not inside the body
         start = faces.first_face[k]
         nearest = start
         best = float(1.0e30)

@@ -73,6 +73,16 @@ def wall_ghost_kernel(hydrostatic: bool):
     its source (fluid images are wall ghosts, body-ghost images stay with their body)."""
     ghost_state = ghost_state_func(hydrostatic)
 
+    @wp.func
+    def emit_image(nb: NeighbourSet, counter: wp.array(dtype=int), first_slot: int, capacity: int, a: int,
+                   xa: wp.vec2, xg: wp.vec2, vg: wp.vec2, eos: TaitEOS, gravity: wp.vec2):
+        # the source's state is read only here: most sources are far from every wall
+        state = ghost_state(eos, gravity, xa, xg, nb.rho[a], nb.p[a])
+        owner = OWNER_WALL
+        if nb.owner[a] >= 0:
+            owner = nb.owner[a]
+        emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], nb.m[a], owner, nb.face[a])
+
     @wp.kernel(module="unique")
     def mirror_fluid_about_walls(
         nb: NeighbourSet,
@@ -89,22 +99,13 @@ def wall_ghost_kernel(hydrostatic: bool):
     ):
         a = wp.tid()
         xa = planar(nb.x[a])
-        va = nb.v[a]
-        rho_a = nb.rho[a]
-        p_a = nb.p[a]
-        m_a = nb.m[a]
-        owner = OWNER_WALL
-        if nb.owner[a] >= 0:
-            owner = nb.owner[a]
         zero = wp.vec2(0.0, 0.0)
         for k in range(plane_point.shape[0]):
             n = plane_normal[k]
             d = wp.dot(xa - plane_point[k], n)
             if d > 0.0 and d < radius:
-                xg = xa - 2.0 * d * n
-                state = ghost_state(eos, gravity, xa, xg, rho_a, p_a)
-                emit_ghost(nb, counter, first_slot, capacity, xg, reflect_velocity(va, zero, n),
-                           state[0], state[1], m_a, owner, nb.face[a])
+                emit_image(nb, counter, first_slot, capacity, a, xa, xa - 2.0 * d * n,
+                           reflect_velocity(nb.v[a], zero, n), eos, gravity)
         for c in range(corner_first.shape[0]):
             i = corner_first[c]
             j = corner_second[c]
@@ -113,10 +114,9 @@ def wall_ghost_kernel(hydrostatic: bool):
             di = wp.dot(xa - plane_point[i], ni)
             dj = wp.dot(xa - plane_point[j], nj)
             if di > 0.0 and di < radius and dj > 0.0 and dj < radius:
-                xg = xa - 2.0 * di * ni - 2.0 * dj * nj
-                state = ghost_state(eos, gravity, xa, xg, rho_a, p_a)
-                vg = reflect_velocity(reflect_velocity(va, zero, ni), zero, nj)
-                emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], m_a, owner, nb.face[a])
+                vg = reflect_velocity(reflect_velocity(nb.v[a], zero, ni), zero, nj)
+                emit_image(nb, counter, first_slot, capacity, a, xa, xa - 2.0 * di * ni - 2.0 * dj * nj, vg, eos,
+                           gravity)
 
     return mirror_fluid_about_walls
 

@@ -594,7 +594,7 @@ def face_bins(geom: BodyGeometry, bin_width: float):
 def empty_faces(device) -> body_kernels.BodyFaces:
     """A BodyFaces with no faces, for kernels specialised without bodies (the argument is unused)."""
     faces = body_kernels.BodyFaces()
-    for name in ("p0", "tangent", "normal"):
+    for name in ("p0", "tangent", "normal", "box_lo", "box_hi"):
         setattr(faces, name, wp.zeros(0, dtype=wp.vec2, device=device))
     faces.length = wp.zeros(0, dtype=float, device=device)
     for name in ("body", "first_face", "face_count", "share_prev", "share_next", "bin_first", "bin_count"):
@@ -627,6 +627,10 @@ def device_faces(geom: BodyGeometry, device, bin_width: float) -> body_kernels.B
     faces.face_count = wp.array(np.array(count, dtype=np.int32), dtype=int, device=device)
     faces.share_prev = wp.array(np.concatenate(prevs), dtype=int, device=device)
     faces.share_next = wp.array(np.concatenate(nexts), dtype=int, device=device)
+    faces.box_lo = wp.array(np.array([v.min(axis=0) for v in geom.vertices], dtype=np.float32), dtype=wp.vec2,
+                            device=device)
+    faces.box_hi = wp.array(np.array([v.max(axis=0) for v in geom.vertices], dtype=np.float32), dtype=wp.vec2,
+                            device=device)
     bin_first, bin_count, _total = face_bins(geom, bin_width)
     faces.bin_first = wp.array(bin_first, dtype=int, device=device)
     faces.bin_count = wp.array(bin_count, dtype=int, device=device)

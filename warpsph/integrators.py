@@ -41,27 +41,25 @@ class PredictorCorrector:
 
     def step(self, state) -> float:
         s = self.solver
-        dev = s.model.device
         body = state.body
         self._start_rates(state)
         dt = s.time_step(state.rho)
-        wp.launch(integrate.euler_update, dim=s.n_fluid,
-                  inputs=[state.x, state.v, state.rho, state.v, s.accel, s.drho_dt, 0.5 * dt,
-                          self.x_half, self.v_half, self.rho_half], device=dev)
+        s.launch(integrate.euler_update, s.n_fluid,
+                 [state.x, state.v, state.rho, state.v, s.accel, s.drho_dt, 0.5 * dt,
+                  self.x_half, self.v_half, self.rho_half], key="predictor")
         if body is not None:
             if self.body_half is None:
                 self.body_half = BodyState.like(body)
             half = self.body_half
-            wp.launch(body_kernels.body_euler_update, dim=s.n_bodies,
-                      inputs=[body.pos, body.vel, body.vel, s.body_accel, 0.5 * dt, half.pos, half.vel], device=dev)
+            s.launch(body_kernels.body_euler_update, s.n_bodies,
+                     [body.pos, body.vel, body.vel, s.body_accel, 0.5 * dt, half.pos, half.vel], key="predictor")
         s.eval_rates(self.x_half, self.v_half, self.rho_half, self.body_half)
-        wp.launch(integrate.euler_update, dim=s.n_fluid,
-                  inputs=[state.x, state.v, state.rho, self.v_half, s.accel, s.drho_dt, dt,
-                          state.x, state.v, state.rho], device=dev)
+        s.launch(integrate.euler_update, s.n_fluid,
+                 [state.x, state.v, state.rho, self.v_half, s.accel, s.drho_dt, dt, state.x, state.v, state.rho],
+                 key="corrector")
         if body is not None:
-            wp.launch(body_kernels.body_euler_update, dim=s.n_bodies,
-                      inputs=[body.pos, body.vel, self.body_half.vel, s.body_accel, dt, body.pos, body.vel],
-                      device=dev)
+            s.launch(body_kernels.body_euler_update, s.n_bodies,
+                     [body.pos, body.vel, self.body_half.vel, s.body_accel, dt, body.pos, body.vel], key="corrector")
         return dt
 
     def after_reinit(self, state) -> None:
@@ -123,12 +121,11 @@ class Verlet:
         s.eval_rates(state.x, state.v, state.rho, state.body)
         dt = s.time_step(state.rho)
         euler = state.step == 0 or state.step % self.euler_every == 0 or state.history.pop("euler", False)
-        wp.launch(integrate.verlet_update, dim=s.n_fluid,
-                  inputs=[state.x, state.v, state.v_prev, state.rho, state.rho_prev, s.accel,
-                          s.drho_dt, dt, state.dt_prev, int(euler)], device=s.model.device)
+        s.launch(integrate.verlet_update, s.n_fluid,
+                 [state.x, state.v, state.v_prev, state.rho, state.rho_prev, s.accel, s.drho_dt, dt, state.dt_prev,
+                  int(euler)])
         if state.body is not None:
-            wp.launch(body_kernels.body_verlet_update, dim=s.n_bodies,
-                      inputs=[state.body.pos, state.body.vel, s.body_accel, dt], device=s.model.device)
+            s.launch(body_kernels.body_verlet_update, s.n_bodies, [state.body.pos, state.body.vel, s.body_accel, dt])
         return dt
 
     def rate_arrays(self) -> dict:

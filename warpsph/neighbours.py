@@ -19,6 +19,7 @@ from .bodies import BodyState
 from .kernels import bodies as body_kernels
 from .kernels import boundary, gather, ghosts
 from .kernels.neighbours import OWNER_FLUID, NeighbourSet
+from .launches import LaunchCache
 
 GHOST_GROWTH = 1.5
 
@@ -69,6 +70,7 @@ class NeighbourPipeline:
             self.boundary_pressure_kernel = boundary.boundary_pressure_kernel(model.smoothing)
             self.body_accel = body_accel
         self.grid = wp.HashGrid(*model.grid_dims, device=model.device)
+        self.launch = LaunchCache(model.device)
         self.ghost_counter = wp.zeros(1, dtype=int, device=model.device)
         self.n_ghost = 0
         self.n_body_ghost = 0
@@ -120,7 +122,7 @@ class NeighbourPipeline:
         self._last_build = key
         self.builds += 1
         m = self.model
-        wp.launch(gather.gather_fluid, dim=self.n_fluid, inputs=[x, v, rho, m.eos, self.nb], device=m.device)
+        self.launch(gather.gather_fluid, self.n_fluid, [x, v, rho, m.eos, self.nb])
         while True:
             if self.n_boundary:
                 self._place_boundary_particles(body)
@@ -135,10 +137,9 @@ class NeighbourPipeline:
         self.grid.build(points=self.nb.x[:self.total], radius=m.radius)
         if self.n_boundary:
             # eq. 27 of Adami et al. needs the fluid around each boundary particle: after the grid
-            wp.launch(self.boundary_pressure_kernel, dim=self.n_ghost,
-                      inputs=[self.nb, self.boundary_kind, self.body_accel, m.gravity, m.h, m.radius, m.eos,
-                              self.n_fluid], device=m.device)
-        wp.launch(gather.particle_terms, dim=self.total, inputs=[m.eos, self.nb], device=m.device)
+            self.launch(self.boundary_pressure_kernel, self.n_ghost,
+                        [self.nb, self.boundary_kind, self.body_accel, m.gravity, m.h, m.radius, m.eos, self.n_fluid])
+        self.launch(gather.particle_terms, self.total, [m.eos, self.nb])
         return self.nb
 
     def reuse_once(self) -> None:
@@ -150,19 +151,17 @@ class NeighbourPipeline:
     def _place_boundary_particles(self, body: BodyState) -> None:
         """The boundary particles take the first ghost slots, a fixed count (kernels/boundary.py)."""
         m = self.model
-        wp.launch(boundary.place_boundary_particles, dim=self.n_boundary,
-                  inputs=[self.boundary_local, self.boundary_body, self.boundary_face, body.pos, body.vel,
-                          float(m.scene.fluid.density * m.dx * m.dx), float(m.scene.fluid.density),
-                          self.n_fluid, self.nb], device=m.device)
+        self.launch(boundary.place_boundary_particles, self.n_boundary,
+                    [self.boundary_local, self.boundary_body, self.boundary_face, body.pos, body.vel,
+                     float(m.scene.fluid.density * m.dx * m.dx), float(m.scene.fluid.density), self.n_fluid, self.nb])
 
     def _mirror_bodies(self, body: BodyState) -> int:
         m = self.model
         self.ghost_counter.zero_()
         first = self.n_fluid + self.n_boundary
-        wp.launch(self.body_ghost_kernel, dim=self.n_fluid,
-                  inputs=[self.nb, self.body_faces, self.boundary_kind, body.pos, body.vel, m.radius, m.eos,
-                          m.gravity, first, self.ghost_counter, self.ghost_capacity - self.n_boundary],
-                  device=m.device)
+        self.launch(self.body_ghost_kernel, self.n_fluid,
+                    [self.nb, self.body_faces, self.boundary_kind, body.pos, body.vel, m.radius, m.eos, m.gravity,
+                     first, self.ghost_counter, self.ghost_capacity - self.n_boundary])
         return int(self.ghost_counter.numpy()[0])
 
     def _mirror_walls(self, n_body: int) -> int:
@@ -172,9 +171,9 @@ class NeighbourPipeline:
             return 0
         sources = self.n_fluid + n_body
         self.ghost_counter.zero_()
-        wp.launch(self.wall_ghost_kernel, dim=sources,
-                  inputs=[self.nb, sources, w.point, w.normal, w.corner_first, w.corner_second, m.radius,
-                          m.eos, m.gravity, self.ghost_counter, room], device=m.device)
+        self.launch(self.wall_ghost_kernel, sources,
+                    [self.nb, sources, w.point, w.normal, w.corner_first, w.corner_second, m.radius, m.eos,
+                     m.gravity, self.ghost_counter, room])
         return int(self.ghost_counter.numpy()[0])
 
     def _grow(self, ghost_capacity: int) -> None:

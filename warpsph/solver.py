@@ -17,6 +17,7 @@ from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
 from .kernels import ghosts, mls, rates, reduce, shifting, viscosity
 from .kernels.neighbours import NeighbourSet
+from .launches import LaunchCache
 from .model import Model
 from .neighbours import NeighbourPipeline, Walls
 
@@ -57,6 +58,7 @@ class Solver:
             self.body_force_total = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
             self.body_accel = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
             self.body_impulse = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
+            self.force_factor = wp.vec2(*model.force_factor)
         self.nu = model.scene.fluid.viscosity
         if self.nu > 0.0:
             self.laminar_kernel = viscosity.laminar_viscosity_kernel(sm, no_slip=bool(model.plane_no_slip.any()))
@@ -69,6 +71,7 @@ class Solver:
             self.w_at_dx = float(sm.w(model.dx, model.h))  # the anti-clumping reference W(dx)
 
         self.walls = Walls.of(model)
+        self.launch = LaunchCache(dev)
         self.neighbours = NeighbourPipeline(model, self.walls, self.body_faces,
                                             self.body_accel if self.has_bodies else None)
 
@@ -133,38 +136,36 @@ class Solver:
                   self.n_fluid, self.drho_rows, self.acc_rows, self.mu_rows, self.body_force_rows, self.body_faces,
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
         self._launch_sliced(self.rates_kernel, inputs, slot=True)
-        wp.launch(rates.sum_rate_rows, dim=self.n_fluid,
-                  inputs=[self.drho_rows, self.acc_rows, self.mu_rows, m.gravity, self.drho_dt, self.accel,
-                          self.mu_max], device=m.device)
+        self.launch(rates.sum_rate_rows, self.n_fluid,
+                    [self.drho_rows, self.acc_rows, self.mu_rows, m.gravity, self.drho_dt, self.accel, self.mu_max])
         if self.has_bodies:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
-                wp.launch(reduce.sum_rows, dim=total.shape[0], inputs=[rows, total], device=m.device)
+                self.launch(reduce.sum_rows, total.shape[0], [rows, total], key=id(total))
         if self.nu > 0.0:
             self._launch_sliced(self.laminar_kernel, [self.nb, m.h, m.radius, num.eps, self.nu, self.walls.point,
                                                       self.walls.normal, self.walls.no_slip, self.accel])
         if self.has_bodies:
-            wp.launch(body_kernels.body_acceleration, dim=self.n_bodies,
-                      inputs=[self.body_motion, self.body_mass, self.body_force, m.gravity, wp.vec2(*m.force_factor),
-                              self.body_force_total, self.body_accel], device=m.device)
+            self.launch(body_kernels.body_acceleration, self.n_bodies,
+                        [self.body_motion, self.body_mass, self.body_force, m.gravity, self.force_factor,
+                         self.body_force_total, self.body_accel])
 
     def _launch_sliced(self, kernel, inputs, slot: bool = False) -> None:
         """One launch per slice of the fluid, on the thread pool; a kernel with `slot` also gets
         the slice's index, the row of its partial sums (a kernel without writes only its own
         particles, so on one thread it runs as one launch)."""
-        dev = self.model.device
-
         def args(index: int, first: int) -> list:
             return [*inputs, index, first] if slot else [*inputs, first]
 
+        launch = self.launch
         if self.pool is None:
             if slot:
                 for i, (first, count) in enumerate(self.slices):
-                    wp.launch(kernel, dim=count, inputs=args(i, first), device=dev)
+                    launch(kernel, count, args(i, first), key=i)
             else:
-                wp.launch(kernel, dim=self.n_fluid, inputs=args(0, 0), device=dev)
+                launch(kernel, self.n_fluid, args(0, 0))
             return
-        futures = [self.pool.submit(wp.launch, kernel, dim=count, inputs=args(i, first), device=dev)
-                   for i, (first, count) in enumerate(self.slices)]
+        commands = [launch.prepare(kernel, count, args(i, first), key=i) for i, (first, count) in enumerate(self.slices)]
+        futures = [self.pool.submit(command.launch) for command in commands]
         for f in futures:
             f.result()
 
@@ -172,8 +173,7 @@ class Solver:
         """Adaptive dt from the rates of the last evaluation (CFL x min of force and acoustic limits)."""
         m = self.model
         self.dt_min.fill_(1.0e30)
-        wp.launch(reduce.time_step_limit, dim=self.n_fluid,
-                  inputs=[self.accel, self.mu_max, rho, m.eos, m.h, self.dt_min], device=m.device)
+        self.launch(reduce.time_step_limit, self.n_fluid, [self.accel, self.mu_max, rho, m.eos, m.h, self.dt_min])
         dt = m.scene.numerics.cfl * float(self.dt_min.numpy()[0])
         if self.nu > 0.0:
             dt = min(dt, self.dt_viscous)
@@ -202,18 +202,14 @@ class Solver:
         """Mirror back any particle that ended a step behind a tank wall or inside a body
         (counted in wall_reflections and body_reflections)."""
         if self.has_walls:
-            wp.launch(ghosts.reflect_through_walls, dim=self.n_fluid,
-                      inputs=[x, v, self.walls.point, self.walls.normal, self.wall_reflections],
-                      device=self.model.device)
+            self.launch(ghosts.reflect_through_walls, self.n_fluid,
+                        [x, v, self.walls.point, self.walls.normal, self.wall_reflections])
         if self.has_bodies:
-            m = self.model
             self.body_impulse.zero_()
-            wp.launch(body_kernels.reflect_out_of_bodies, dim=self.n_fluid,
-                      inputs=[x, v, self.body_faces, body.pos, body.vel, self.nb.m, self.body_impulse,
-                              self.body_reflections], device=m.device)
-            wp.launch(body_kernels.apply_body_impulse, dim=self.n_bodies,
-                      inputs=[self.body_motion, self.body_mass, self.body_impulse, wp.vec2(*m.force_factor),
-                              body.vel], device=m.device)
+            self.launch(body_kernels.reflect_out_of_bodies, self.n_fluid,
+                        [x, v, self.body_faces, body.pos, body.vel, self.nb.m, self.body_impulse, self.body_reflections])
+            self.launch(body_kernels.apply_body_impulse, self.n_bodies,
+                        [self.body_motion, self.body_mass, self.body_impulse, self.force_factor, body.vel])
 
     def reflection_counts(self) -> dict:
         """How often the impermeability safeguard fired so far, by kind of boundary."""
