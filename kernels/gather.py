@@ -1,4 +1,5 @@
-"""Copies the fluid state into the neighbour set (and computes its pressure, paper eq. 9)."""
+"""Copies the fluid state into the neighbour set, with the per-particle terms of the pair loops:
+pressure (paper eq. 9), P/rho^2 and sound speed."""
 import warp as wp
 
 from .eos import TaitEOS, tait_pressure, tait_sound_speed
@@ -17,15 +18,20 @@ def gather_fluid(
     xi = x[i]
     nb.x[i] = wp.vec3(xi[0], xi[1], 0.0)
     nb.v[i] = v[i]
-    nb.rho[i] = rho[i]
-    nb.p[i] = tait_pressure(eos, rho[i])
+    ri = rho[i]
+    nb.rho[i] = ri
+    p = tait_pressure(eos, ri)
+    nb.p[i] = p
+    nb.p_over_rho2[i] = p / (ri * ri)
+    nb.c[i] = tait_sound_speed(eos, ri)
 
 
 @wp.kernel
-def particle_terms(eos: TaitEOS, nb: NeighbourSet):
-    """P/rho^2 and c of every particle of the set (fluid and ghosts), once per build: the pair
-    loops read them instead of evaluating the Tait power law for every neighbour pair."""
-    i = wp.tid()
+def particle_terms(eos: TaitEOS, nb: NeighbourSet, first: int):
+    """P/rho^2 and c of the particles from `first` on (the ghosts, once their pressure is known),
+    once per build: the pair loops read them instead of evaluating the Tait power law for every
+    neighbour pair."""
+    i = wp.tid() + first
     rho = nb.rho[i]
     nb.p_over_rho2[i] = nb.p[i] / (rho * rho)
     nb.c[i] = tait_sound_speed(eos, rho)

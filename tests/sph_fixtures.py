@@ -48,7 +48,7 @@ def neighbour_set(x, v=None, rho=None, m=None, p=None, radius=0.1, device="cpu",
     nb.owner = wp.array(np.full(n, int(OWNER_FLUID), dtype=np.int32), dtype=int, device=device)
     nb.face = wp.full(n, -1, dtype=int, device=device)
     if eos is not None:
-        wp.launch(particle_terms, dim=n, inputs=[eos, nb], device=device)
+        wp.launch(particle_terms, dim=n, inputs=[eos, nb, 0], device=device)
     grid.build(nb.x, radius)
     nb.grid = grid.id
     del lo

@@ -139,7 +139,7 @@ class NeighbourPipeline:
             # eq. 27 of Adami et al. needs the fluid around each boundary particle: after the grid
             self.launch(self.boundary_pressure_kernel, self.n_ghost,
                         [self.nb, self.boundary_kind, self.body_accel, m.gravity, m.h, m.radius, m.eos, self.n_fluid])
-        self.launch(gather.particle_terms, self.total, [m.eos, self.nb])
+        self.launch(gather.particle_terms, self.n_ghost, [m.eos, self.nb, self.n_fluid])
         return self.nb
 
     def reuse_once(self) -> None:
@@ -180,5 +180,5 @@ class NeighbourPipeline:
         old = self.nb
         self._allocate(ghost_capacity)
         # the fluid part was gathered already; keep it
-        for name in ("x", "v", "rho", "p"):
+        for name in ("x", "v", "rho", "p", "p_over_rho2", "c"):
             wp.copy(getattr(self.nb, name), getattr(old, name), count=self.n_fluid)
