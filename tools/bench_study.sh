@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The speed study of docs/report.md ("Speed against error"): every row of tools/results/bench.csv,
-# bench.md and bench.png, in one command (about 45 minutes on 2 cores; run nothing beside it).
+# bench.md and bench.png, and tank_roundoff.csv, in one command (about 95 minutes on 2 cores, of which
+# 35 for the 250 /m rows; run nothing beside it).
 #     bash tools/bench_study.sh
 # PYSPH_PYTHON: python of the PySPH venv (../shared/peers/pysph/README.md), default /tmp/pysph-venv.
 set -euo pipefail
@@ -8,6 +9,7 @@ cd "$(dirname "$0")/.."
 PYSPH_PYTHON=${PYSPH_PYTHON:-/tmp/pysph-venv/bin/python}
 B="python tools/bench.py"
 $B --baseline cad36aa --scene wedge15 --resolution 100
+$B --baseline cad36aa --scene wedge15 --resolution 250 --extra parameters.gap=0.025 --extra parameters.after_impact=0.045
 $B --scene none --pysph-python "$PYSPH_PYTHON"
 $B --baseline cad36aa --scene wedge15 --resolution 50 --resolution 70
 $B --scene wedge15 --resolution 150 --setting fast
@@ -19,3 +21,4 @@ $B --scene dambreak_square
 $B --scene wedge15_cv
 $B --scene wedge15 --setting "fast_cfl025=numerics.profile=fast,numerics.cfl=0.25" \
    --setting "wendland133_cfl04=numerics.profile=fast,numerics.smoothing=wendland,numerics.cfl=0.4"
+python tools/tank_roundoff.py --runs 3
