@@ -28,13 +28,16 @@ class LaunchCache:
     def __call__(self, kernel, dim: int, inputs: list, key=None) -> None:
         """wp.launch(kernel, dim, inputs) on this cache's device. `key` tells apart launches of one
         kernel whose arguments differ every time (the slices of a pass, the two stages of a step),
-        so that each replays with its own arguments."""
+        so that each replays with its own arguments. A launch of size 0 does nothing, as in
+        wp.launch (which records nothing for it either)."""
+        if dim == 0:
+            return  # no ghosts at this build, for one
         self.prepare(kernel, dim, inputs, key).launch()
 
     def prepare(self, kernel, dim: int, inputs: list, key=None) -> wp.Launch:
         """The recorded launch with these arguments, to be launched by the caller (a pool thread:
         recording and packing stay on the calling thread, and a module is never loaded from two
-        threads at once, which crashes Warp)."""
+        threads at once, which crashes Warp). `dim` > 0."""
         entry = self._recorded.get((kernel, key))
         if entry is None:
             cmd = wp.launch(kernel, dim=dim, inputs=inputs, device=self.device, record_cmd=True)

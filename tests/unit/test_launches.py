@@ -56,3 +56,15 @@ def test_keys_keep_their_own_arguments():
         np.testing.assert_array_equal(a.numpy(), np.array([1, 2, 3]) + step)
         np.testing.assert_array_equal(b.numpy(), np.array([1, 2, 3]) + 10 * step)
     assert len(launch._recorded) == 2
+
+
+def test_a_launch_of_size_zero_does_nothing():
+    """A build without ghosts launches the ghosts' terms over zero particles; wp.launch records
+    nothing for such a launch, so the cache must not try to replay one."""
+    launch = LaunchCache("cpu")
+    out = wp.zeros(3, dtype=float, device="cpu")
+    src = _scaled([1, 2, 3], 1.0)
+    launch(scale_into, 0, [src, 5.0, out])
+    np.testing.assert_array_equal(out.numpy(), [0, 0, 0])
+    launch(scale_into, 3, [src, 5.0, out])
+    np.testing.assert_array_equal(out.numpy(), [6, 7, 8])
