@@ -15,7 +15,9 @@ The term is a Brookshaw Laplacian of the density minus its hydrostatic part, so 
 left alone while the layered, high-frequency pressure noise that an impact leaves next to a wall
 (a compressed first layer over a second layer in tension) is smoothed. It is not in the paper.
 
-The sum runs over fluid and ghost neighbours. The kernel is specialised at compile time on the
+The sum runs over fluid and ghost neighbours, read from the neighbour set in cell order
+(kernels/cells.py): a particle's candidates are contiguous runs, one per grid row for the fluid
+and one for the ghosts, and the rates are written at cell-order positions. The kernel is specialised at compile time on the
 smoothing function, on whether the scene has viscosity (alpha or beta > 0), density diffusion
 (delta > 0) and bodies, so a scene pays only for the terms it uses. With bodies, the force each
 fluid particle exchanges with a body's ghosts is also binned along the faces (bins of one dx):
@@ -24,7 +26,7 @@ their arrays, one row per slice of the fluid: Warp's CPU atomics are atomic with
 across the threads that run slices of the fluid at once, so each slice owns a row and the rows
 are summed after the launch (`reduce.sum_rows`).
 
-Each fluid-fluid pair is evaluated once, by the lower index a < b: every term is symmetric or
+Each fluid-fluid pair is evaluated once, by the lower position a < b: every term is symmetric or
 antisymmetric in (a, b) (grad_b W_ba = -grad_a W_ab, Pi_ab = Pi_ba, |mu_ab| = |mu_ba|,
 psi_ba = -psi_ab), so b gets its share with the mass m_a, which halves the arithmetic of the
 pair loop. A pair with a ghost is evaluated by its fluid particle alone. The rates therefore
@@ -37,8 +39,8 @@ import functools
 import warp as wp
 
 from .bodies import BodyFaces
+from .cells import CELLS_PER_RADIUS, CellOrderedSet, cell_of, row_run
 from .eos import TaitEOS
-from .neighbours import NeighbourSet, planar
 
 
 @functools.cache
@@ -47,7 +49,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
 
     @wp.kernel(module="unique")
     def continuity_momentum(
-        nb: NeighbourSet,
+        cs: CellOrderedSet,
         eos: TaitEOS,
         h: float,
         radius: float,
@@ -56,7 +58,6 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         eps: float,
         delta: float,
         gravity: wp.vec2,
-        n_fluid: int,
         drho_rows: wp.array2d(dtype=float),
         acc_rows: wp.array2d(dtype=wp.vec2),
         mu_rows: wp.array2d(dtype=float),
@@ -67,13 +68,13 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         slot: int,
         first: int,
     ):
-        a = wp.tid() + first  # launches may cover a slice of the fluid (one per CPU thread)
-        xa = nb.x[a]
-        va = nb.v[a]
-        rho_a = nb.rho[a]
-        m_a = nb.m[a]
-        pa_term = nb.p_over_rho2[a]
-        c_a = nb.c[a]
+        a = wp.tid() + first  # a position in cell order; launches may cover a slice (one per CPU thread)
+        xa = cs.x[a]
+        va = cs.v[a]
+        rho_a = cs.rho[a]
+        m_a = cs.m[a]
+        pa_term = cs.p_over_rho2[a]
+        c_a = cs.c[a]
         radius2 = radius * radius
         eps_h2 = eps * h * h
         diffusion_scale = 2.0 * delta * h * eos.c0
@@ -83,54 +84,57 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         hydrostatic_drho = eos.rho0 / (eos.c0 * eos.c0)
         acc = wp.vec2(0.0, 0.0)
         mu_abs_max = float(0.0)
-        b = int(0)
-        query = wp.hash_grid_query(nb.grid, xa, radius)
-        while wp.hash_grid_query_next(query, b):
-            if b > a or b >= n_fluid:  # a fluid pair once, by its lower index; every ghost pair
-                r_ab = planar(xa - nb.x[b])
-                r2 = wp.dot(r_ab, r_ab)
-                if r2 < radius2:
-                    grad_w = r_ab * wp.static(grad_factor)(r2, h)
-                    m_b = nb.m[b]
-                    rho_b = nb.rho[b]
-                    u_ab = va - nb.v[b]
-                    u_grad_w = wp.dot(u_ab, grad_w)
-                    drho += m_b * u_grad_w
-                    diffusion_ab = float(0.0)
-                    if wp.static(diffusion):
-                        psi = (rho_a - rho_b) - hydrostatic_drho * wp.dot(gravity, r_ab)
-                        diffusion_ab = psi * wp.dot(r_ab, grad_w) / (r2 + eps_h2)
-                        diffusion_sum += (m_b / rho_b) * diffusion_ab
-                    ur = wp.dot(u_ab, r_ab)
-                    mu = h * ur / (r2 + eps_h2)
-                    mu_abs = wp.abs(mu)
-                    mu_abs_max = wp.max(mu_abs_max, mu_abs)
-                    coef = pa_term + nb.p_over_rho2[b]
-                    if wp.static(viscosity):
-                        if ur < 0.0:
-                            c_ab = 0.5 * (c_a + nb.c[b])
-                            coef += (-alpha * c_ab * mu + beta * mu * mu) / (0.5 * (rho_a + rho_b))
-                    force_ab = coef * grad_w  # per unit mass of each side
-                    acc -= m_b * force_ab
-                    if b < n_fluid:  # b's share (eq. 8 and 11 seen from b)
-                        drho_b = m_a * u_grad_w
+        ix, iy = cell_of(cs, xa)
+        for ghosts in range(2):  # the fluid's runs, then the ghosts'
+            for row in range(wp.max(iy - CELLS_PER_RADIUS, 0), wp.min(iy + CELLS_PER_RADIUS, cs.ny - 1) + 1):
+                run_first, run_end = row_run(cs, ghosts, row, ix)
+                if ghosts == 0:
+                    run_first = wp.max(run_first, a + 1)  # a fluid pair once, by its lower position
+                for b in range(run_first, run_end):
+                    r_ab = xa - cs.x[b]
+                    r2 = wp.dot(r_ab, r_ab)
+                    if r2 < radius2:
+                        grad_w = r_ab * wp.static(grad_factor)(r2, h)
+                        m_b = cs.m[b]
+                        rho_b = cs.rho[b]
+                        u_ab = va - cs.v[b]
+                        u_grad_w = wp.dot(u_ab, grad_w)
+                        drho += m_b * u_grad_w
+                        diffusion_ab = float(0.0)
                         if wp.static(diffusion):
-                            drho_b -= diffusion_scale * (m_a / rho_a) * diffusion_ab
-                        wp.atomic_add(drho_rows, slot, b, drho_b)
-                        wp.atomic_add(acc_rows, slot, b, m_a * force_ab)
-                        wp.atomic_max(mu_rows, slot, b, mu_abs)
-                    elif wp.static(body_coupling):
-                        k = nb.owner[b]
-                        if k >= 0:
-                            # Newton's third law: the body gets the opposite of what its ghost gives a,
-                            # transmitted where the pair's midpoint projects onto the ghost's face
-                            f_ab = -m_a * m_b * force_ab
-                            wp.atomic_sub(body_force, slot, k, f_ab)
-                            f = nb.face[b]
-                            mid = 0.5 * planar(xa + nb.x[b])
-                            s = wp.dot(mid - (body_pos[k] + faces.p0[f]), faces.tangent[f])
-                            i = wp.clamp(int(wp.floor(s / faces.bin_width)), 0, faces.bin_count[f] - 1)
-                            wp.atomic_sub(wall_force, slot, faces.bin_first[f] + i, f_ab)
+                            psi = (rho_a - rho_b) - hydrostatic_drho * wp.dot(gravity, r_ab)
+                            diffusion_ab = psi * wp.dot(r_ab, grad_w) / (r2 + eps_h2)
+                            diffusion_sum += (m_b / rho_b) * diffusion_ab
+                        ur = wp.dot(u_ab, r_ab)
+                        mu = h * ur / (r2 + eps_h2)
+                        mu_abs = wp.abs(mu)
+                        mu_abs_max = wp.max(mu_abs_max, mu_abs)
+                        coef = pa_term + cs.p_over_rho2[b]
+                        if wp.static(viscosity):
+                            if ur < 0.0:
+                                c_ab = 0.5 * (c_a + cs.c[b])
+                                coef += (-alpha * c_ab * mu + beta * mu * mu) / (0.5 * (rho_a + rho_b))
+                        force_ab = coef * grad_w  # per unit mass of each side
+                        acc -= m_b * force_ab
+                        if ghosts == 0:  # b's share (eq. 8 and 11 seen from b)
+                            drho_b = m_a * u_grad_w
+                            if wp.static(diffusion):
+                                drho_b -= diffusion_scale * (m_a / rho_a) * diffusion_ab
+                            wp.atomic_add(drho_rows, slot, b, drho_b)
+                            wp.atomic_add(acc_rows, slot, b, m_a * force_ab)
+                            wp.atomic_max(mu_rows, slot, b, mu_abs)
+                        elif wp.static(body_coupling):
+                            k = cs.owner[b]
+                            if k >= 0:
+                                # Newton's third law: the body gets the opposite of what its ghost gives a,
+                                # transmitted where the pair's midpoint projects onto the ghost's face
+                                f_ab = -m_a * m_b * force_ab
+                                wp.atomic_sub(body_force, slot, k, f_ab)
+                                f = cs.face[b]
+                                mid = 0.5 * (xa + cs.x[b])
+                                s = wp.dot(mid - (body_pos[k] + faces.p0[f]), faces.tangent[f])
+                                i = wp.clamp(int(wp.floor(s / faces.bin_width)), 0, faces.bin_count[f] - 1)
+                                wp.atomic_sub(wall_force, slot, faces.bin_first[f] + i, f_ab)
         if wp.static(diffusion):
             drho += diffusion_scale * diffusion_sum
         wp.atomic_add(drho_rows, slot, a, drho)
@@ -145,20 +149,23 @@ def sum_rate_rows(
     drho_rows: wp.array2d(dtype=float),
     acc_rows: wp.array2d(dtype=wp.vec2),
     mu_rows: wp.array2d(dtype=float),
+    index: wp.array(dtype=int),
     gravity: wp.vec2,
     drho_dt: wp.array(dtype=float),
     accel: wp.array(dtype=wp.vec2),
     mu_max: wp.array(dtype=float),
 ):
-    """The rates of each fluid particle from the rows of the threads' slices (eq. 8, eq. 11 + g)."""
-    i = wp.tid()
+    """The rates of each fluid particle from the rows of the threads' slices (eq. 8, eq. 11 + g),
+    from cell order (`index`: position -> fluid index) back to the state's order."""
+    j = wp.tid()
     drho = float(0.0)
     acc = wp.vec2(0.0, 0.0)
     mu = float(0.0)
     for row in range(drho_rows.shape[0]):
-        drho += drho_rows[row, i]
-        acc += acc_rows[row, i]
-        mu = wp.max(mu, mu_rows[row, i])
+        drho += drho_rows[row, j]
+        acc += acc_rows[row, j]
+        mu = wp.max(mu, mu_rows[row, j])
+    i = index[j]
     drho_dt[i] = drho
     accel[i] = acc + gravity
     mu_max[i] = mu

@@ -40,19 +40,21 @@ def gaussian_dw(r: float, h: float) -> float:
 def gaussian_grad_factor(r2: float, h: float) -> float:
     """(dW/dr) / r of eq. 4 from r^2: -2 exp(-q^2) / (pi h^4 (1 - 10 exp(-9))). The pair loops
     form grad_a W_ab = r_ab (dW/dr) / r with it, without a square root or a division."""
-    q2 = r2 / (h * h)
+    # multiplied by reciprocals of h only: inlined into a pair loop, they are computed once
+    # outside it, and the loop has no division left (a division costs as much as the exp)
+    q2 = r2 * (1.0 / (h * h))
     if q2 >= 9.0:
         return 0.0
-    return -2.0 * wp.exp(-q2) * GAUSSIAN_NORM / (h * h * h * h)
+    return wp.exp(-q2) * (-2.0 * GAUSSIAN_NORM / (h * h * h * h))
 
 
 @wp.func
 def gaussian_w2(r2: float, h: float) -> float:
     """W of eq. 4 from r^2 (no square root)."""
-    q2 = r2 / (h * h)
+    q2 = r2 * (1.0 / (h * h))  # no division in the pair loop (see gaussian_grad_factor)
     if q2 >= 9.0:
         return 0.0
-    return (wp.exp(-q2) - GAUSSIAN_EXP9) * GAUSSIAN_NORM / (h * h)
+    return (wp.exp(-q2) - GAUSSIAN_EXP9) * (GAUSSIAN_NORM / (h * h))
 
 
 @wp.func
@@ -79,11 +81,11 @@ def wendland_dw(r: float, h: float) -> float:
 @wp.func
 def wendland_grad_factor(r2: float, h: float) -> float:
     """(dW/dr) / r of Wendland C2: -35 (1 - q/2)^3 / (4 pi h^4) (no division by r)."""
-    q = wp.sqrt(r2) / h
+    q = wp.sqrt(r2) * (1.0 / h)  # no division in the pair loop (see gaussian_grad_factor)
     if q >= 2.0:
         return 0.0
     s = 1.0 - 0.5 * q
-    return -5.0 * WENDLAND_NORM * s * s * s / (h * h * h * h)
+    return s * s * s * (-5.0 * WENDLAND_NORM / (h * h * h * h))
 
 
 @wp.func

@@ -1,12 +1,15 @@
-"""The neighbour pipeline: fluid state -> neighbour set (fluid copy + ghosts) -> HashGrid.
+"""The neighbour pipeline: fluid state -> neighbour set (fluid copy + ghosts) -> cell order, HashGrid.
 
 Every pass over neighbours (rates, MLS, shifting, laminar viscosity, probes) reads the set this
 pipeline builds: the fluid first, then the bodies' boundary: their fixed boundary particles
 (kernels/boundary.py) and the mirror ghosts of convex bodies (paper section 2.6, extended to
 moving bodies, kernels/bodies.py), then the ghosts of the walls, which also image the body
-ghosts (kernels/ghosts.py); per-particle P/rho^2 and sound speed (kernels/gather.py); and the
-HashGrid over all of them. A build from the same state arrays as the last one can be skipped once
-(`reuse_once`): a probe sample builds the set of the state the next evaluation starts from.
+ghosts (kernels/ghosts.py); per-particle P/rho^2 and sound speed (kernels/gather.py). The rates,
+the pass of every evaluation, read a copy of the set in cell order (`cell_ordered`,
+kernels/cells.py); the other passes query a HashGrid over the set (`nb`), which is built only
+when one of them asks for it, so a step that runs no such pass does not pay for it. A build from
+the same state arrays as the last one can be skipped once (`reuse_once`): a probe sample builds
+the set of the state the next evaluation starts from.
 """
 from __future__ import annotations
 
@@ -17,7 +20,7 @@ import warp as wp
 
 from .bodies import BodyState
 from .kernels import bodies as body_kernels
-from .kernels import boundary, gather, ghosts
+from .kernels import boundary, cells, gather, ghosts
 from .kernels.neighbours import OWNER_FLUID, NeighbourSet
 from .launches import LaunchCache
 
@@ -70,6 +73,11 @@ class NeighbourPipeline:
             self.boundary_pressure_kernel = boundary.boundary_pressure_kernel(model.smoothing)
             self.body_accel = body_accel
         self.grid = wp.HashGrid(*model.grid_dims, device=model.device)
+        self._grid_current = False
+        self.cell_size = model.radius / int(cells.CELLS_PER_RADIUS)
+        # cells over the tank and the ghost layer around it; what lies beyond counts in the border cells
+        self.cell_dims = (int(np.ceil((model.scene.tank.length + 2 * model.radius) / self.cell_size)) + 1,
+                          int(np.ceil((model.scene.tank.height + 2 * model.radius) / self.cell_size)) + 1)
         self.launch = LaunchCache(model.device)
         self.ghost_counter = wp.zeros(1, dtype=int, device=model.device)
         self.n_ghost = 0
@@ -109,20 +117,42 @@ class NeighbourPipeline:
         nb.m = wp.array(masses, dtype=float, device=dev)
         nb.owner = wp.array(np.full(total, int(OWNER_FLUID), dtype=np.int32), dtype=int, device=dev)
         nb.face = wp.full(total, -1, dtype=int, device=dev)
-        self.nb = nb
+        self._nb = nb
+        self._cell_ordered = cell_ordered_set(self.cell_dims, self.cell_size, -self.model.radius, total, dev)
+        self.cell_keys = wp.zeros(total, dtype=int, device=dev)
+
+    @property
+    def nb(self) -> NeighbourSet:
+        """The set of the last build, with its HashGrid (built here if this set has none yet)."""
+        if not self._grid_current:
+            self.grid.build(points=self._nb.x[:self.total], radius=self.model.radius)
+            self._grid_current = True
+        return self._nb
+
+    @property
+    def masses(self) -> wp.array:
+        """The particles' masses, the fluid's at [0, n_fluid) (needs no grid)."""
+        return self._nb.m
+
+    @property
+    def cell_ordered(self) -> cells.CellOrderedSet:
+        """The set of the last build in cell order (kernels/cells.py): the rates' pair loop."""
+        return self._cell_ordered
 
     def build(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None,
-              unchanged: bool = False) -> NeighbourSet:
-        """The neighbour set of this fluid (and body) state. `unchanged`: the caller knows these
-        arrays have not changed since they were last built from, so that set may be kept."""
+              unchanged: bool = False) -> None:
+        """The neighbour set of this fluid (and body) state, in `nb` and `cell_ordered`.
+        `unchanged`: the caller knows these arrays have not changed since they were last built
+        from, so that set may be kept."""
         key = (x, v, rho, body)
         reuse, self._reuse_next_build = self._reuse_next_build, False
         if (reuse or unchanged) and all(a is b for a, b in zip(key, self._last_build)):
-            return self.nb
+            return
         self._last_build = key
         self.builds += 1
-        m = self.model
-        self.launch(gather.gather_fluid, self.n_fluid, [x, v, rho, m.eos, self.nb])
+        self._grid_current = False
+        m, nb = self.model, self._nb
+        self.launch(gather.gather_fluid, self.n_fluid, [x, v, rho, m.eos, nb])
         while True:
             if self.n_boundary:
                 self._place_boundary_particles(body)
@@ -134,13 +164,16 @@ class NeighbourPipeline:
             self._grow(int((n_body + n_wall) * GHOST_GROWTH))
         self.n_body_ghost = n_body
         self.n_ghost = n_body + n_wall
-        self.grid.build(points=self.nb.x[:self.total], radius=m.radius)
+        nb = self._nb
         if self.n_boundary:
-            # eq. 27 of Adami et al. needs the fluid around each boundary particle: after the grid
+            # eq. 27 of Adami et al. needs the fluid around each boundary particle (`nb`: with the grid)
             self.launch(self.boundary_pressure_kernel, self.n_ghost,
                         [self.nb, self.boundary_kind, self.body_accel, m.gravity, m.h, m.radius, m.eos, self.n_fluid])
-        self.launch(gather.particle_terms, self.n_ghost, [m.eos, self.nb, self.n_fluid])
-        return self.nb
+        self.launch(gather.particle_terms, self.n_ghost, [m.eos, nb, self.n_fluid])
+        self._order_by_cell()
+
+    def _order_by_cell(self) -> None:
+        order_by_cell(self._nb, self.total, self.n_fluid, self._cell_ordered, self.cell_keys, self.launch)
 
     def reuse_once(self) -> None:
         """The arrays of the last build have not changed since (a probe sample just built the set
@@ -153,14 +186,14 @@ class NeighbourPipeline:
         m = self.model
         self.launch(boundary.place_boundary_particles, self.n_boundary,
                     [self.boundary_local, self.boundary_body, self.boundary_face, body.pos, body.vel,
-                     float(m.scene.fluid.density * m.dx * m.dx), float(m.scene.fluid.density), self.n_fluid, self.nb])
+                     float(m.scene.fluid.density * m.dx * m.dx), float(m.scene.fluid.density), self.n_fluid, self._nb])
 
     def _mirror_bodies(self, body: BodyState) -> int:
         m = self.model
         self.ghost_counter.zero_()
         first = self.n_fluid + self.n_boundary
         self.launch(self.body_ghost_kernel, self.n_fluid,
-                    [self.nb, self.body_faces, self.boundary_kind, body.pos, body.vel, m.radius, m.eos, m.gravity,
+                    [self._nb, self.body_faces, self.boundary_kind, body.pos, body.vel, m.radius, m.eos, m.gravity,
                      first, self.ghost_counter, self.ghost_capacity - self.n_boundary])
         return int(self.ghost_counter.numpy()[0])
 
@@ -172,13 +205,40 @@ class NeighbourPipeline:
         sources = self.n_fluid + n_body
         self.ghost_counter.zero_()
         self.launch(self.wall_ghost_kernel, sources,
-                    [self.nb, sources, w.point, w.normal, w.corner_first, w.corner_second, m.radius, m.eos,
+                    [self._nb, sources, w.point, w.normal, w.corner_first, w.corner_second, m.radius, m.eos,
                      m.gravity, self.ghost_counter, room])
         return int(self.ghost_counter.numpy()[0])
 
     def _grow(self, ghost_capacity: int) -> None:
-        old = self.nb
+        old = self._nb
         self._allocate(ghost_capacity)
         # the fluid part was gathered already; keep it
         for name in ("x", "v", "rho", "p", "p_over_rho2", "c"):
-            wp.copy(getattr(self.nb, name), getattr(old, name), count=self.n_fluid)
+            wp.copy(getattr(self._nb, name), getattr(old, name), count=self.n_fluid)
+
+
+def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, device) -> cells.CellOrderedSet:
+    """An empty CellOrderedSet for up to `capacity` particles over dims = (nx, ny) cells of side
+    `cell_size`, cell (0, 0) with its corner at `origin` (a number: on the diagonal, or (x, y))."""
+    cs = cells.CellOrderedSet()
+    cs.origin = wp.vec2(*np.broadcast_to(np.asarray(origin, dtype=float), 2))
+    cs.inv_size = 1.0 / cell_size
+    cs.nx, cs.ny = int(dims[0]), int(dims[1])
+    cs.start = wp.zeros(2 * cs.nx * cs.ny + 1, dtype=int, device=device)
+    cs.index = wp.zeros(capacity, dtype=int, device=device)
+    for name, dtype in (("x", wp.vec2), ("v", wp.vec2), ("rho", float), ("m", float), ("p_over_rho2", float),
+                        ("c", float), ("owner", int), ("face", int)):
+        setattr(cs, name, wp.zeros(capacity, dtype=dtype, device=device))
+    return cs
+
+
+def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, cs: cells.CellOrderedSet, keys: wp.array,
+                  launch=None) -> None:
+    """Copy the first `count` particles of nb (the fluid [0, n_fluid), then ghosts) into cs in
+    cell order. `keys`: scratch of `count` ints; `launch`: a LaunchCache (default: wp.launch)."""
+    if launch is None:
+        def launch(kernel, dim, inputs):
+            wp.launch(kernel, dim=dim, inputs=inputs, device=keys.device)
+    launch(cells.cell_keys, count, [nb, cs, n_fluid, keys])
+    launch(cells.counting_sort, 1, [keys, count, cs])
+    launch(cells.copy_in_cell_order, count, [nb, cs])

@@ -1,7 +1,7 @@
 """The SPH right-hand side assembled from a scene: rates, re-initialisation, shifting, safeguards.
 
-One evaluation: fluid state -> neighbour set (warpsph/neighbours.py: fluid copy + ghosts +
-HashGrid) -> one fused pass for the density rate and acceleration (plus a laminar-viscosity pass
+One evaluation: fluid state -> neighbour set (warpsph/neighbours.py: fluid copy + ghosts, in
+cell order) -> one fused pass for the density rate and acceleration (plus a laminar-viscosity pass
 where the scene has a physical viscosity). Each physics term has a thin launcher here beside the kernel it runs; terms
 a scene does not use are not compiled in (artificial viscosity, density diffusion) or never
 launched (walls, laminar viscosity, shifting, re-initialisation).
@@ -106,13 +106,14 @@ class Solver:
     # -- what the probes read --------------------------------------------------------------------
     @property
     def nb(self) -> NeighbourSet:
-        """The current neighbour set (fluid first, then ghosts)."""
+        """The current neighbour set (fluid first, then ghosts), with its HashGrid."""
         return self.neighbours.nb
 
     def neighbours_of(self, state, unchanged: bool = False) -> NeighbourSet:
         """The neighbour set of a state, built, or kept where the last build was of the same arrays
         and they are `unchanged` since (see also NeighbourPipeline.reuse_once)."""
-        return self.neighbours.build(state.x, state.v, state.rho, state.body, unchanged=unchanged)
+        self.neighbours.build(state.x, state.v, state.rho, state.body, unchanged=unchanged)
+        return self.neighbours.nb
 
     def body_loads(self) -> dict:
         """What the last evaluation gave the bodies, as device arrays: `force` (the whole body's
@@ -132,12 +133,14 @@ class Solver:
         if self.has_bodies:
             self.body_force_rows.zero_()
             self.wall_force_rows.zero_()
-        inputs = [self.nb, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
-                  self.n_fluid, self.drho_rows, self.acc_rows, self.mu_rows, self.body_force_rows, self.body_faces,
+        cell_ordered = self.neighbours.cell_ordered
+        inputs = [cell_ordered, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
+                  self.drho_rows, self.acc_rows, self.mu_rows, self.body_force_rows, self.body_faces,
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
         self._launch_sliced(self.rates_kernel, inputs, slot=True)
         self.launch(rates.sum_rate_rows, self.n_fluid,
-                    [self.drho_rows, self.acc_rows, self.mu_rows, m.gravity, self.drho_dt, self.accel, self.mu_max])
+                    [self.drho_rows, self.acc_rows, self.mu_rows, cell_ordered.index, m.gravity, self.drho_dt,
+                     self.accel, self.mu_max])
         if self.has_bodies:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
                 self.launch(reduce.sum_rows, total.shape[0], [rows, total], key=id(total))
@@ -207,7 +210,7 @@ class Solver:
         if self.has_bodies:
             self.body_impulse.zero_()
             self.launch(body_kernels.reflect_out_of_bodies, self.n_fluid,
-                        [x, v, self.body_faces, body.pos, body.vel, self.nb.m, self.body_impulse, self.body_reflections])
+                        [x, v, self.body_faces, body.pos, body.vel, self.neighbours.masses, self.body_impulse, self.body_reflections])
             self.launch(body_kernels.apply_body_impulse, self.n_bodies,
                         [self.body_motion, self.body_mass, self.body_impulse, self.force_factor, body.vel])
 

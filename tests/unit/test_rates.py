@@ -8,7 +8,8 @@ from warpsph.initial import lattice, tait_b
 from warpsph.kernels.eos import TaitEOS, tait_pressure  # noqa: F401
 from warpsph.kernels.rates import continuity_momentum_kernel, sum_rate_rows
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
-from sph_fixtures import neighbour_set
+from sph_fixtures import cell_ordered_like, neighbour_set
+from warpsph.neighbours import order_by_cell
 
 
 def _eos(c0=20.0):
@@ -18,12 +19,15 @@ def _eos(c0=20.0):
 
 
 def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0,
-           slices=1, with_mu=False):
-    """The kernel as the solver runs it: `slices` launches over contiguous ranges, each adding to
-    its own row, then the rows summed."""
+           slices=1, with_mu=False, cells_margin=1):
+    """The kernel as the solver runs it: on the set in cell order (`cells_margin`: spare cells
+    of the grid around the points; negative: points beyond it), `slices` launches over
+    contiguous ranges, each adding to its own row, then the rows summed."""
     radius = sm.support * h
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius, eos=_eos())
     n = len(x)
+    cs = cell_ordered_like(x, radius, cells_margin)
+    order_by_cell(nb, n, n, cs, wp.zeros(n, dtype=int))
     rows = [wp.zeros((slices, n), dtype=t) for t in (float, wp.vec2, float)]
     drho = wp.zeros(n, dtype=float)
     acc = wp.zeros(n, dtype=wp.vec2)
@@ -33,10 +37,10 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     edges = np.linspace(0, n, slices + 1).astype(int)
     for slot, (first, last) in enumerate(zip(edges[:-1], edges[1:])):
         wp.launch(kernel, dim=int(last - first),
-                  inputs=[nb, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), n, *rows, bf,
+                  inputs=[cs, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), *rows, bf,
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((slices, 1), dtype=wp.vec2),
                           slot, int(first)])
-    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, wp.vec2(*gravity), drho, acc, mu])
+    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, cs.index, wp.vec2(*gravity), drho, acc, mu])
     out = drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
     return (*out, mu.numpy().astype(np.float64)) if with_mu else out
 
@@ -78,19 +82,22 @@ def _direct_rates(sm_w_grad, x, v, rho, m, p, h, alpha, beta, delta, c_of_rho, g
     return drho, acc, np.where(inside, np.abs(mu), 0.0).max(1)
 
 
-@pytest.mark.parametrize("slices", [1, 3])
-@pytest.mark.parametrize("delta", [0.0, 0.1])
-def test_each_pair_once_equals_the_sum_over_every_pair(slices, delta):
-    """The kernel evaluates a fluid pair once (by its lower index) and gives b its share; the
-    result must be the plain double sum of eq. 8 and 11-13 over every ordered pair, to float32
-    round-off, also when the fluid is split into slices whose pairs cross (rows). Catches a wrong
-    sign or mass in b's share of any term (continuity, pressure, artificial viscosity, the
-    density diffusion) and a lost or doubled pair."""
+@pytest.mark.parametrize("slices, delta, cells_margin", [(1, 0.0, 1), (3, 0.0, 1), (1, 0.1, 1), (3, 0.1, 1),
+                                                         (3, 0.0, -4)])
+def test_each_pair_once_equals_the_sum_over_every_pair(slices, delta, cells_margin):
+    """The kernel evaluates a fluid pair once (by its lower position in cell order) and gives b
+    its share; the result must be the plain double sum of eq. 8 and 11-13 over every ordered
+    pair, to float32 round-off, also when the fluid is split into slices whose pairs cross
+    (rows). Catches a wrong sign or mass in b's share of any term (continuity, pressure,
+    artificial viscosity, the density diffusion), a lost or doubled pair, and a cell run that
+    misses a cell: the last case has a grid 4 cells smaller than the fluid on every side, whose
+    particles beyond it count in its border cells."""
     sm = SMOOTHING_FUNCTIONS["gaussian"]
     dx = 0.02
     x, v, rho, p, m = _disordered_fluid(7, 0.3, 0.2, dx)
     h, g = 1.33 * dx, (0.0, -9.81)
-    drho, acc, mu = _rates(sm, x, v, rho, m, p, h, gravity=g, delta=delta, slices=slices, with_mu=True)
+    drho, acc, mu = _rates(sm, x, v, rho, m, p, h, gravity=g, delta=delta, slices=slices, with_mu=True,
+                           cells_margin=cells_margin)
     e = _eos()
 
     def gaussian_dw(r, hh):  # dW/dr of paper eq. 4

@@ -1,0 +1,109 @@
+"""The neighbour set in cell order, for the pair loop of the rates (kernels/rates.py).
+
+A HashGrid query walks its candidates through an iterator and an index array, so each candidate
+is a branchy step and a scattered read. Here the set is copied in the order of a uniform grid of
+cells (row-major, side `radius / CELLS_PER_RADIUS`): the fluid first, by cell, then the ghosts,
+by cell. The cells of one grid row that a particle's support can reach are then one contiguous
+run of positions, for the fluid and for the ghosts, and the pair loop reads them in order. A
+fluid pair is evaluated once, by its lower position: for the fluid runs this is a lower bound
+on the run, not a test per candidate.
+
+Cells of half the support radius: a particle's 5 x 5 cells cover 6.25 r^2 against the 9 r^2 of
+3 x 3 cells of one radius (fewer candidates per neighbour), and a row is still one run. A
+particle outside the grid (a splash above the tank, a ghost beyond a wall) is counted in the
+nearest cell of the border: the runs of any particle within reach of it still include that cell,
+so no neighbour is lost, and the distance test rejects the rest.
+"""
+import warp as wp
+
+from .neighbours import NeighbourSet, planar
+
+CELLS_PER_RADIUS = wp.constant(2)
+
+
+@wp.struct
+class CellOrderedSet:
+    """Positions [0, n_fluid) hold the fluid, the rest the ghosts. start[k] is the first fluid
+    position of cell k, start[n_cells + k] the first ghost position of cell k (n_cells = nx * ny,
+    start has 2 n_cells + 1 entries). index[j]: the particle's index in the NeighbourSet (for the
+    fluid, its index in the state arrays)."""
+
+    origin: wp.vec2  # corner of cell (0, 0)
+    inv_size: float  # 1 / cell side
+    nx: int
+    ny: int
+    start: wp.array(dtype=int)
+    index: wp.array(dtype=int)
+    x: wp.array(dtype=wp.vec2)
+    v: wp.array(dtype=wp.vec2)
+    rho: wp.array(dtype=float)
+    m: wp.array(dtype=float)
+    p_over_rho2: wp.array(dtype=float)
+    c: wp.array(dtype=float)
+    owner: wp.array(dtype=int)
+    face: wp.array(dtype=int)
+
+
+@wp.func
+def cell_of(cs: CellOrderedSet, x: wp.vec2):
+    """(column, row) of the cell holding x, clamped to the grid."""
+    ix = wp.clamp(int(wp.floor((x[0] - cs.origin[0]) * cs.inv_size)), 0, cs.nx - 1)
+    iy = wp.clamp(int(wp.floor((x[1] - cs.origin[1]) * cs.inv_size)), 0, cs.ny - 1)
+    return ix, iy
+
+
+@wp.func
+def row_run(cs: CellOrderedSet, ghosts: int, row: int, ix: int):
+    """[first, end) positions of the fluid (ghosts = 0) or ghosts (ghosts = 1) in the cells of
+    `row` within reach of column ix."""
+    base = ghosts * cs.nx * cs.ny + row * cs.nx
+    x0 = wp.max(ix - CELLS_PER_RADIUS, 0)
+    x1 = wp.min(ix + CELLS_PER_RADIUS, cs.nx - 1)
+    return cs.start[base + x0], cs.start[base + x1 + 1]
+
+
+@wp.kernel
+def cell_keys(nb: NeighbourSet, cs: CellOrderedSet, n_fluid: int, keys: wp.array(dtype=int)):
+    """The bucket of each particle of the set: its cell, offset by n_cells for a ghost."""
+    i = wp.tid()
+    ix, iy = cell_of(cs, planar(nb.x[i]))
+    key = iy * cs.nx + ix
+    if i >= n_fluid:
+        key += cs.nx * cs.ny
+    keys[i] = key
+
+
+@wp.kernel
+def counting_sort(keys: wp.array(dtype=int), count: int, cs: CellOrderedSet):
+    """start (bucket offsets) and index (position -> particle) of a stable counting sort by key.
+    One thread: 16 000 particles take about 0.1 ms, less than a parallel sort's launches."""
+    buckets = cs.start.shape[0] - 1
+    for k in range(buckets + 1):
+        cs.start[k] = 0
+    for i in range(count):
+        cs.start[keys[i] + 1] += 1
+    for k in range(buckets):
+        cs.start[k + 1] += cs.start[k]
+    for i in range(count):
+        k = keys[i]
+        j = cs.start[k]
+        cs.index[j] = i
+        cs.start[k] = j + 1
+    # the scatter advanced each offset to the next bucket's: shift them back
+    for k in range(buckets, 0, -1):
+        cs.start[k] = cs.start[k - 1]
+    cs.start[0] = 0
+
+
+@wp.kernel
+def copy_in_cell_order(nb: NeighbourSet, cs: CellOrderedSet):
+    j = wp.tid()
+    i = cs.index[j]
+    cs.x[j] = planar(nb.x[i])
+    cs.v[j] = nb.v[i]
+    cs.rho[j] = nb.rho[i]
+    cs.m[j] = nb.m[i]
+    cs.p_over_rho2[j] = nb.p_over_rho2[i]
+    cs.c[j] = nb.c[i]
+    cs.owner[j] = nb.owner[i]
+    cs.face[j] = nb.face[i]
