@@ -111,9 +111,13 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                         mu_abs_max = wp.max(mu_abs_max, mu_abs)
                         coef = pa_term + cs.p_over_rho2[b]
                         if wp.static(viscosity):
-                            if ur < 0.0:
-                                c_ab = 0.5 * (c_a + cs.c[b])
-                                coef += (-alpha * c_ab * mu + beta * mu * mu) / (0.5 * (rho_a + rho_b))
+                            # eq. 12 acts on approaching pairs only (u_ab . r_ab < 0, i.e. mu < 0). With
+                            # mu clamped to <= 0 it vanishes for the others without a branch: whether a
+                            # pair approaches is a coin toss the CPU mispredicts, which cost more than
+                            # the division this evaluates for every pair
+                            mu_in = wp.min(mu, 0.0)
+                            c_ab = 0.5 * (c_a + cs.c[b])
+                            coef += (-alpha * c_ab * mu_in + beta * mu_in * mu_in) / (0.5 * (rho_a + rho_b))
                         force_ab = coef * grad_w  # per unit mass of each side
                         acc -= m_b * force_ab
                         if ghosts == 0:  # b's share (eq. 8 and 11 seen from b)
