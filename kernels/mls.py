@@ -7,13 +7,14 @@
 one, so one threshold on det(A) detects an ill-conditioned moment matrix (a particle with few
 neighbours, in spray or at a sharp free-surface tip); there the zeroth-order Shepard filter
 rho_a = sum_b m_b W_ab / sum_b (m_b/rho_b) W_ab is used instead. In one pass we accumulate A and
-s = sum_b m_b W_ab p_ab, since rho_a = beta . s.
+s = sum_b m_b W_ab p_ab, since rho_a = beta . s. The sums run over the neighbour set in cell order
+(kernels/cells.py), as the rates do.
 """
 import functools
 
 import warp as wp
 
-from .neighbours import NeighbourSet, planar
+from .cells import CELLS_PER_RADIUS, CellOrderedSet, cell_of, row_run
 
 # det(A) of a full kernel support is about 1/4 (Gaussian, unit-h moments of 1/2 each); a tenth of a
 # percent of that marks a near-singular moment matrix.
@@ -25,32 +26,35 @@ def mls_density_kernel(smoothing):
     w2 = smoothing.w2  # W from r^2: no square root for the Gaussian
 
     @wp.kernel(module="unique")
-    def mls_density(nb: NeighbourSet, h: float, radius: float,
+    def mls_density(cs: CellOrderedSet, h: float, radius: float,
                     rho_out: wp.array(dtype=float), used_shepard: wp.array(dtype=int), first: int):
-        a = wp.tid() + first  # launches may cover a slice of the fluid (one per CPU thread)
-        xa = nb.x[a]
+        a = wp.tid() + first  # a fluid position in cell order; launches may cover a slice (one per CPU thread)
+        xa = cs.x[a]
         moment = wp.mat33(0.0)
         s = wp.vec3(0.0)
         radius2 = radius * radius
         inv_h = 1.0 / h
-        b = int(0)
-        query = wp.hash_grid_query(nb.grid, xa, radius)
-        while wp.hash_grid_query_next(query, b):
-            r_ab = planar(xa - nb.x[b])
-            r2 = wp.dot(r_ab, r_ab)
-            if r2 < radius2:
-                w_ab = wp.static(w2)(r2, h)
-                p = wp.vec3(1.0, r_ab[0] * inv_h, r_ab[1] * inv_h)
-                m_b = nb.m[b]
-                moment += (w_ab * m_b / nb.rho[b]) * wp.outer(p, p)
-                s += (m_b * w_ab) * p
+        ix, iy = cell_of(cs, xa)
+        for ghosts in range(2):  # the fluid's runs (a included), then the ghosts'
+            for row in range(wp.max(iy - CELLS_PER_RADIUS, 0), wp.min(iy + CELLS_PER_RADIUS, cs.ny - 1) + 1):
+                run_first, run_end = row_run(cs, ghosts, row, ix)
+                for b in range(run_first, run_end):
+                    r_ab = xa - cs.x[b]
+                    r2 = wp.dot(r_ab, r_ab)
+                    if r2 < radius2:
+                        w_ab = wp.static(w2)(r2, h)
+                        p = wp.vec3(1.0, r_ab[0] * inv_h, r_ab[1] * inv_h)
+                        m_b = cs.m[b]
+                        moment += (w_ab * m_b / cs.rho[b]) * wp.outer(p, p)
+                        s += (m_b * w_ab) * p
+        i = cs.index[a]
         det = wp.determinant(moment)
         if det > MLS_MIN_DETERMINANT:
             beta = wp.inverse(moment) * wp.vec3(1.0, 0.0, 0.0)
-            rho_out[a] = wp.dot(beta, s)
-            used_shepard[a] = 0
+            rho_out[i] = wp.dot(beta, s)
+            used_shepard[i] = 0
         else:
-            rho_out[a] = s[0] / moment[0, 0]
-            used_shepard[a] = 1
+            rho_out[i] = s[0] / moment[0, 0]
+            used_shepard[i] = 1
 
     return mls_density

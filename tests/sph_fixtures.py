@@ -65,3 +65,14 @@ def cell_ordered_like(x, radius, cells_margin=1, device="cpu"):
     lo = x.min(axis=0) - cells_margin * size
     dims = np.maximum(np.ceil((x.max(axis=0) - lo) / size).astype(int) + 1 + cells_margin, 1)
     return cell_ordered_set(tuple(dims), size, lo, len(x), device)
+
+
+def in_cell_order(nb, x, radius, cells_margin=1, device="cpu"):
+    """The all-fluid set `nb` of the points x in cell order (kernels/cells.py), as the solver's
+    pair loops read it; `cells_margin` as in cell_ordered_like."""
+    from warpsph.neighbours import order_by_cell
+
+    n = len(x)
+    cs = cell_ordered_like(x, radius, cells_margin, device)
+    order_by_cell(nb, n, n, cs, wp.zeros(n, dtype=int, device=device))
+    return cs

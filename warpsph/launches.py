@@ -10,6 +10,7 @@ the other structs are built once).
 """
 from __future__ import annotations
 
+import numpy as np
 import warp as wp
 
 
@@ -52,3 +53,16 @@ class LaunchCache:
                 cmd.set_dim(dim)
                 entry.dim = dim
         return entry.cmd
+
+
+def slices(n: int, parts: int) -> list:
+    """(first, count) of `parts` contiguous ranges covering [0, n)."""
+    parts = max(1, min(parts, n))
+    edges = np.linspace(0, n, parts + 1).astype(int)
+    return [(int(a), int(b - a)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+
+
+def run_on_pool(pool, commands: list) -> None:
+    """Launch recorded commands on the pool's threads and wait for all of them."""
+    for future in [pool.submit(command.launch) for command in commands]:
+        future.result()

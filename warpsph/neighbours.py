@@ -235,7 +235,8 @@ def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, devic
 def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, cs: cells.CellOrderedSet, keys: wp.array,
                   launch=None) -> None:
     """Copy the first `count` particles of nb (the fluid [0, n_fluid), then ghosts) into cs in
-    cell order. `keys`: scratch of `count` ints; `launch`: a LaunchCache (default: wp.launch)."""
+    cell order. `keys`: scratch of `count` ints; `launch`: a LaunchCache (default: wp.launch).
+    One thread: on the pool, these short passes lost more to waking the threads than they gained."""
     if launch is None:
         def launch(kernel, dim, inputs):
             wp.launch(kernel, dim=dim, inputs=inputs, device=keys.device)

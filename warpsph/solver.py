@@ -10,14 +10,13 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 
-import numpy as np
 import warp as wp
 
 from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
 from .kernels import ghosts, mls, rates, reduce, shifting, viscosity
 from .kernels.neighbours import NeighbourSet
-from .launches import LaunchCache
+from .launches import LaunchCache, run_on_pool, slices
 from .model import Model
 from .neighbours import NeighbourPipeline, Walls
 
@@ -25,13 +24,6 @@ REFLECTION_COUNTERS = ("wall_reflections", "body_reflections")
 # CPU: the fluid's slices, each with its row of partial sums; more than the threads of a laptop, so
 # that the result does not depend on the thread count (and the pool balances the slices' work)
 SUM_SLICES = 8
-
-
-def _slices(n: int, parts: int):
-    """(first, count) of `parts` contiguous ranges covering [0, n)."""
-    parts = max(1, min(parts, n))
-    edges = np.linspace(0, n, parts + 1).astype(int)
-    return [(int(a), int(b - a)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
 class Solver:
@@ -72,13 +64,6 @@ class Solver:
 
         self.walls = Walls.of(model)
         self.launch = LaunchCache(dev)
-        self.neighbours = NeighbourPipeline(model, self.walls, self.body_faces,
-                                            self.body_accel if self.has_bodies else None)
-
-        self.drho_dt = wp.zeros(n, dtype=float, device=dev)
-        self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)
-        self.mu_max = wp.zeros(n, dtype=float, device=dev)
-        self.body_force = wp.zeros(max(self.n_bodies, 1), dtype=wp.vec2, device=dev)
         # Warp's CPU launches run on one thread and release the GIL, so the neighbour passes are split
         # into slices, disjoint particle ranges, run on a pool of threads. The rates, body and
         # face-bin sums that a pair adds to another particle go into one row per slice
@@ -87,8 +72,15 @@ class Solver:
         # same bits. On CUDA one launch covers the fluid and the atomics add across its threads.
         is_cpu = wp.get_device(dev).is_cpu
         threads = model.scene.numerics.cpu_threads if is_cpu else 1
-        self.slices = _slices(n, max(SUM_SLICES, threads) if is_cpu else 1)
+        self.slices = slices(n, max(SUM_SLICES, threads) if is_cpu else 1)
         self.pool = ThreadPoolExecutor(threads) if threads > 1 else None
+        self.neighbours = NeighbourPipeline(model, self.walls, self.body_faces,
+                                            self.body_accel if self.has_bodies else None)
+
+        self.drho_dt = wp.zeros(n, dtype=float, device=dev)
+        self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)
+        self.mu_max = wp.zeros(n, dtype=float, device=dev)
+        self.body_force = wp.zeros(max(self.n_bodies, 1), dtype=wp.vec2, device=dev)
         rows = len(self.slices)
         self.drho_rows = wp.zeros((rows, n), dtype=float, device=dev)
         self.acc_rows = wp.zeros((rows, n), dtype=wp.vec2, device=dev)
@@ -167,10 +159,8 @@ class Solver:
             else:
                 launch(kernel, self.n_fluid, args(0, 0))
             return
-        commands = [launch.prepare(kernel, count, args(i, first), key=i) for i, (first, count) in enumerate(self.slices)]
-        futures = [self.pool.submit(command.launch) for command in commands]
-        for f in futures:
-            f.result()
+        run_on_pool(self.pool, [launch.prepare(kernel, count, args(i, first), key=i)
+                                for i, (first, count) in enumerate(self.slices)])
 
     def time_step(self, rho: wp.array) -> float:
         """Adaptive dt from the rates of the last evaluation (CFL x min of force and acoustic limits)."""
@@ -187,7 +177,8 @@ class Solver:
         """MLS density re-initialisation in place; returns how many particles fell back to Shepard."""
         m = self.model
         self.neighbours.build(x, v, rho, body)
-        self._launch_sliced(self.mls_kernel, [self.nb, m.h, m.radius, self.rho_scratch, self.used_shepard])
+        self._launch_sliced(self.mls_kernel, [self.neighbours.cell_ordered, m.h, m.radius, self.rho_scratch,
+                                              self.used_shepard])
         wp.copy(rho, self.rho_scratch)
         return int(self.used_shepard.numpy().sum())
 

@@ -6,7 +6,7 @@ import warp as wp
 from warpsph.initial import lattice
 from warpsph.kernels.mls import mls_density_kernel
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
-from sph_fixtures import neighbour_set
+from sph_fixtures import in_cell_order, neighbour_set
 
 
 def _mls(x, rho, m, h, name="gaussian"):
@@ -15,7 +15,7 @@ def _mls(x, rho, m, h, name="gaussian"):
     nb, grid = neighbour_set(x, rho=rho, m=m, radius=radius)
     out = wp.zeros(len(x), dtype=float)
     shep = wp.zeros(len(x), dtype=int)
-    wp.launch(mls_density_kernel(sm), dim=len(x), inputs=[nb, h, radius, out, shep, 0])
+    wp.launch(mls_density_kernel(sm), dim=len(x), inputs=[in_cell_order(nb, x, radius), h, radius, out, shep, 0])
     return out.numpy().astype(np.float64), shep.numpy()
 
 

@@ -8,8 +8,7 @@ from warpsph.initial import lattice, tait_b
 from warpsph.kernels.eos import TaitEOS, tait_pressure  # noqa: F401
 from warpsph.kernels.rates import continuity_momentum_kernel, sum_rate_rows
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
-from sph_fixtures import cell_ordered_like, neighbour_set
-from warpsph.neighbours import order_by_cell
+from sph_fixtures import in_cell_order, neighbour_set
 
 
 def _eos(c0=20.0):
@@ -26,8 +25,7 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     radius = sm.support * h
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius, eos=_eos())
     n = len(x)
-    cs = cell_ordered_like(x, radius, cells_margin)
-    order_by_cell(nb, n, n, cs, wp.zeros(n, dtype=int))
+    cs = in_cell_order(nb, x, radius, cells_margin)
     rows = [wp.zeros((slices, n), dtype=t) for t in (float, wp.vec2, float)]
     drho = wp.zeros(n, dtype=float)
     acc = wp.zeros(n, dtype=wp.vec2)
