@@ -8,15 +8,13 @@ launched (walls, laminar viscosity, shifting, re-initialisation).
 """
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
 import warp as wp
 
 from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
 from .kernels import ghosts, mls, rates, reduce, shifting, viscosity
 from .kernels.neighbours import NeighbourSet
-from .launches import LaunchCache, run_on_pool, slices
+from .launches import LaunchCache, ThreadTeam, slices
 from .model import Model
 from .neighbours import NeighbourPipeline, Walls
 
@@ -65,7 +63,7 @@ class Solver:
         self.walls = Walls.of(model)
         self.launch = LaunchCache(dev)
         # Warp's CPU launches run on one thread and release the GIL, so the neighbour passes are split
-        # into slices, disjoint particle ranges, run on a pool of threads. The rates, body and
+        # into slices, disjoint particle ranges, run by a team of threads (ThreadTeam). The rates, body and
         # face-bin sums that a pair adds to another particle go into one row per slice
         # (kernels/rates.py), reduced after the launch. The slicing is fixed (SUM_SLICES) whatever
         # the thread count, so every sum is taken in the same order: 1, 2 or 8 threads give the
@@ -73,7 +71,7 @@ class Solver:
         is_cpu = wp.get_device(dev).is_cpu
         threads = model.scene.numerics.cpu_threads if is_cpu else 1
         self.slices = slices(n, max(SUM_SLICES, threads) if is_cpu else 1)
-        self.pool = ThreadPoolExecutor(threads) if threads > 1 else None
+        self.team = ThreadTeam(threads) if threads > 1 else None
         self.neighbours = NeighbourPipeline(model, self.walls, self.body_faces,
                                             self.body_accel if self.has_bodies else None)
 
@@ -145,22 +143,21 @@ class Solver:
                          self.body_force_total, self.body_accel])
 
     def _launch_sliced(self, kernel, inputs, slot: bool = False) -> None:
-        """One launch per slice of the fluid, on the thread pool; a kernel with `slot` also gets
+        """One launch per slice of the fluid, by the thread team; a kernel with `slot` also gets
         the slice's index, the row of its partial sums (a kernel without writes only its own
         particles, so on one thread it runs as one launch)."""
         def args(index: int, first: int) -> list:
             return [*inputs, index, first] if slot else [*inputs, first]
 
         launch = self.launch
-        if self.pool is None:
+        if self.team is None:
             if slot:
                 for i, (first, count) in enumerate(self.slices):
                     launch(kernel, count, args(i, first), key=i)
             else:
                 launch(kernel, self.n_fluid, args(0, 0))
             return
-        run_on_pool(self.pool, [launch.prepare(kernel, count, args(i, first), key=i)
-                                for i, (first, count) in enumerate(self.slices)])
+        self.team.run([launch.prepare(kernel, count, args(i, first), key=i) for i, (first, count) in enumerate(self.slices)])
 
     def time_step(self, rho: wp.array) -> float:
         """Adaptive dt from the rates of the last evaluation (CFL x min of force and acoustic limits)."""

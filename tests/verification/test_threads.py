@@ -67,7 +67,7 @@ def _immersed_block(threads):
 
 def test_sums_over_threads_lose_no_update_under_contention():
     one, many = _immersed_block(1), _immersed_block(2)
-    assert many.solver.pool is not None and len(many.solver.slices) > 1
+    assert many.solver.team is not None and len(many.solver.slices) > 1
     st = many.state
     rng = np.random.default_rng(3)
     rho = st.rho.numpy() * (1.0 + 0.01 * rng.standard_normal(st.rho.shape)).astype(np.float32)
