@@ -16,6 +16,7 @@ so no neighbour is lost, and the distance test rejects the rest.
 """
 import warp as wp
 
+from .eos import TaitEOS, tait_sound_speed
 from .neighbours import NeighbourSet, planar
 
 CELLS_PER_RADIUS = wp.constant(2)
@@ -38,8 +39,8 @@ class CellOrderedSet:
     v: wp.array(dtype=wp.vec2)
     rho: wp.array(dtype=float)
     m: wp.array(dtype=float)
-    p_over_rho2: wp.array(dtype=float)
-    c: wp.array(dtype=float)
+    p_over_rho2: wp.array(dtype=float)  # P / rho^2 and the sound speed c (eq. 11, 12), per particle,
+    c: wp.array(dtype=float)  # so that the pair loop needs no power or division for them
     owner: wp.array(dtype=int)
     face: wp.array(dtype=int)
 
@@ -96,14 +97,16 @@ def counting_sort(keys: wp.array(dtype=int), count: int, cs: CellOrderedSet):
 
 
 @wp.kernel
-def copy_in_cell_order(nb: NeighbourSet, cs: CellOrderedSet):
+def copy_in_cell_order(nb: NeighbourSet, eos: TaitEOS, cs: CellOrderedSet):
+    """The set in cell order, with each particle's P/rho^2 and sound speed."""
     j = wp.tid()
     i = cs.index[j]
     cs.x[j] = planar(nb.x[i])
     cs.v[j] = nb.v[i]
-    cs.rho[j] = nb.rho[i]
+    rho = nb.rho[i]
+    cs.rho[j] = rho
     cs.m[j] = nb.m[i]
-    cs.p_over_rho2[j] = nb.p_over_rho2[i]
-    cs.c[j] = nb.c[i]
+    cs.p_over_rho2[j] = nb.p[i] / (rho * rho)
+    cs.c[j] = tait_sound_speed(eos, rho)
     cs.owner[j] = nb.owner[i]
     cs.face[j] = nb.face[i]

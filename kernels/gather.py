@@ -1,8 +1,7 @@
-"""Copies the fluid state into the neighbour set, with the per-particle terms of the pair loops:
-pressure (paper eq. 9), P/rho^2 and sound speed."""
+"""Copies the fluid state into the neighbour set, with its pressure (paper eq. 9)."""
 import warp as wp
 
-from .eos import TaitEOS, tait_pressure, tait_sound_speed
+from .eos import TaitEOS, tait_pressure
 from .neighbours import NeighbourSet
 
 
@@ -20,18 +19,4 @@ def gather_fluid(
     nb.v[i] = v[i]
     ri = rho[i]
     nb.rho[i] = ri
-    p = tait_pressure(eos, ri)
-    nb.p[i] = p
-    nb.p_over_rho2[i] = p / (ri * ri)
-    nb.c[i] = tait_sound_speed(eos, ri)
-
-
-@wp.kernel
-def particle_terms(eos: TaitEOS, nb: NeighbourSet, first: int):
-    """P/rho^2 and c of the particles from `first` on (the ghosts, once their pressure is known),
-    once per build: the pair loops read them instead of evaluating the Tait power law for every
-    neighbour pair."""
-    i = wp.tid() + first
-    rho = nb.rho[i]
-    nb.p_over_rho2[i] = nb.p[i] / (rho * rho)
-    nb.c[i] = tait_sound_speed(eos, rho)
+    nb.p[i] = tait_pressure(eos, ri)

@@ -15,8 +15,6 @@ class NeighbourSet:
     v: wp.array(dtype=wp.vec2)
     rho: wp.array(dtype=float)
     p: wp.array(dtype=float)
-    p_over_rho2: wp.array(dtype=float)  # P / rho^2 and the sound speed c (eq. 11, 12): per particle,
-    c: wp.array(dtype=float)  # so that the pair loop needs no power or division for them
     m: wp.array(dtype=float)
     owner: wp.array(dtype=int)
     face: wp.array(dtype=int)  # body ghosts (and their wall images): the face mirrored about; else -1

@@ -6,7 +6,6 @@ from warpsph.warp_setup import init_warp  # noqa: E402
 
 init_warp()
 
-from warpsph.kernels.gather import particle_terms  # noqa: E402
 from warpsph.kernels.neighbours import OWNER_FLUID, NeighbourSet  # noqa: E402
 
 
@@ -25,9 +24,8 @@ def tank_dict(**over):
     return d
 
 
-def neighbour_set(x, v=None, rho=None, m=None, p=None, radius=0.1, device="cpu", eos=None):
-    """A NeighbourSet (all particles fluid) with its HashGrid, for kernel unit tests. With a Tait
-    `eos`, the per-particle P/rho^2 and sound speed are filled as the solver fills them."""
+def neighbour_set(x, v=None, rho=None, m=None, p=None, radius=0.1, device="cpu"):
+    """A NeighbourSet (all particles fluid) with its HashGrid, for kernel unit tests."""
     n = len(x)
     x3 = np.zeros((n, 3), dtype=np.float32)
     x3[:, :2] = x
@@ -42,13 +40,9 @@ def neighbour_set(x, v=None, rho=None, m=None, p=None, radius=0.1, device="cpu",
     nb.v = wp.array(np.asarray(v, dtype=np.float32), dtype=wp.vec2, device=device)
     nb.rho = wp.array(np.asarray(rho, dtype=np.float32), dtype=float, device=device)
     nb.p = wp.array(np.asarray(p, dtype=np.float32), dtype=float, device=device)
-    nb.p_over_rho2 = wp.zeros(n, dtype=float, device=device)
-    nb.c = wp.zeros(n, dtype=float, device=device)
     nb.m = wp.array(np.asarray(m, dtype=np.float32), dtype=float, device=device)
     nb.owner = wp.array(np.full(n, int(OWNER_FLUID), dtype=np.int32), dtype=int, device=device)
     nb.face = wp.full(n, -1, dtype=int, device=device)
-    if eos is not None:
-        wp.launch(particle_terms, dim=n, inputs=[eos, nb, 0], device=device)
     grid.build(nb.x, radius)
     nb.grid = grid.id
     del lo
@@ -67,12 +61,18 @@ def cell_ordered_like(x, radius, cells_margin=1, device="cpu"):
     return cell_ordered_set(tuple(dims), size, lo, len(x), device)
 
 
-def in_cell_order(nb, x, radius, cells_margin=1, device="cpu"):
+def in_cell_order(nb, x, radius, eos=None, cells_margin=1, device="cpu"):
     """The all-fluid set `nb` of the points x in cell order (kernels/cells.py), as the solver's
-    pair loops read it; `cells_margin` as in cell_ordered_like."""
+    pair loops read it, with P/rho^2 and sound speed of the Tait `eos` (default: water, c0 = 20
+    m/s); `cells_margin` as in cell_ordered_like."""
+    from warpsph.initial import tait_b
+    from warpsph.kernels.eos import TaitEOS
     from warpsph.neighbours import order_by_cell
 
+    if eos is None:
+        eos = TaitEOS()
+        eos.rho0, eos.gamma, eos.c0, eos.b = 1000.0, 7.0, 20.0, tait_b(1000.0, 20.0, 7.0)
     n = len(x)
     cs = cell_ordered_like(x, radius, cells_margin, device)
-    order_by_cell(nb, n, n, cs, wp.zeros(n, dtype=int, device=device))
+    order_by_cell(nb, n, n, eos, cs, wp.zeros(n, dtype=int, device=device))
     return cs

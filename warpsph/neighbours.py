@@ -4,10 +4,11 @@ Every pass over neighbours (rates, MLS, shifting, laminar viscosity, probes) rea
 pipeline builds: the fluid first, then the bodies' boundary: their fixed boundary particles
 (kernels/boundary.py) and the mirror ghosts of convex bodies (paper section 2.6, extended to
 moving bodies, kernels/bodies.py), then the ghosts of the walls, which also image the body
-ghosts (kernels/ghosts.py); per-particle P/rho^2 and sound speed (kernels/gather.py). The rates,
-the pass of every evaluation, read a copy of the set in cell order (`cell_ordered`,
-kernels/cells.py); the other passes query a HashGrid over the set (`nb`), which is built only
-when one of them asks for it, so a step that runs no such pass does not pay for it. A build from
+ghosts (kernels/ghosts.py). The rates and the MLS re-initialisation read a copy of the set in
+cell order with each particle's P/rho^2 and sound speed (`cell_ordered`, kernels/cells.py); the
+other passes (probes, shifting, laminar viscosity, boundary particles) query a HashGrid over the
+set (`nb`), which is built only when one of them asks for it, so a step that runs no such pass
+does not pay for it. A build from
 the same state arrays as the last one can be skipped once (`reuse_once`): a probe sample builds
 the set of the state the next evaluation starts from.
 """
@@ -110,8 +111,6 @@ class NeighbourPipeline:
         nb.v = wp.zeros(total, dtype=wp.vec2, device=dev)
         nb.rho = wp.zeros(total, dtype=float, device=dev)
         nb.p = wp.zeros(total, dtype=float, device=dev)
-        nb.p_over_rho2 = wp.zeros(total, dtype=float, device=dev)
-        nb.c = wp.zeros(total, dtype=float, device=dev)
         masses = np.zeros(total, dtype=np.float32)
         masses[:n] = m.mass
         nb.m = wp.array(masses, dtype=float, device=dev)
@@ -169,11 +168,11 @@ class NeighbourPipeline:
             # eq. 27 of Adami et al. needs the fluid around each boundary particle (`nb`: with the grid)
             self.launch(self.boundary_pressure_kernel, self.n_ghost,
                         [self.nb, self.boundary_kind, self.body_accel, m.gravity, m.h, m.radius, m.eos, self.n_fluid])
-        self.launch(gather.particle_terms, self.n_ghost, [m.eos, nb, self.n_fluid])
         self._order_by_cell()
 
     def _order_by_cell(self) -> None:
-        order_by_cell(self._nb, self.total, self.n_fluid, self._cell_ordered, self.cell_keys, self.launch)
+        order_by_cell(self._nb, self.total, self.n_fluid, self.model.eos, self._cell_ordered, self.cell_keys,
+                      self.launch)
 
     def reuse_once(self) -> None:
         """The arrays of the last build have not changed since (a probe sample just built the set
@@ -213,7 +212,7 @@ class NeighbourPipeline:
         old = self._nb
         self._allocate(ghost_capacity)
         # the fluid part was gathered already; keep it
-        for name in ("x", "v", "rho", "p", "p_over_rho2", "c"):
+        for name in ("x", "v", "rho", "p"):
             wp.copy(getattr(self._nb, name), getattr(old, name), count=self.n_fluid)
 
 
@@ -232,14 +231,15 @@ def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, devic
     return cs
 
 
-def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, cs: cells.CellOrderedSet, keys: wp.array,
+def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, eos, cs: cells.CellOrderedSet, keys: wp.array,
                   launch=None) -> None:
     """Copy the first `count` particles of nb (the fluid [0, n_fluid), then ghosts) into cs in
-    cell order. `keys`: scratch of `count` ints; `launch`: a LaunchCache (default: wp.launch).
+    cell order, with their P/rho^2 and sound speed of the Tait `eos`. `keys`: scratch of `count`
+    ints; `launch`: a LaunchCache (default: wp.launch).
     One thread: on the pool, these short passes lost more to waking the threads than they gained."""
     if launch is None:
         def launch(kernel, dim, inputs):
             wp.launch(kernel, dim=dim, inputs=inputs, device=keys.device)
     launch(cells.cell_keys, count, [nb, cs, n_fluid, keys])
     launch(cells.counting_sort, 1, [keys, count, cs])
-    launch(cells.copy_in_cell_order, count, [nb, cs])
+    launch(cells.copy_in_cell_order, count, [nb, eos, cs])

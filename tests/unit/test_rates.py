@@ -23,9 +23,9 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     of the grid around the points; negative: points beyond it), `slices` launches over
     contiguous ranges, each adding to its own row, then the rows summed."""
     radius = sm.support * h
-    nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius, eos=_eos())
+    nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
     n = len(x)
-    cs = in_cell_order(nb, x, radius, cells_margin)
+    cs = in_cell_order(nb, x, radius, _eos(), cells_margin)
     rows = [wp.zeros((slices, n), dtype=t) for t in (float, wp.vec2, float)]
     drho = wp.zeros(n, dtype=float)
     acc = wp.zeros(n, dtype=wp.vec2)
