@@ -31,7 +31,8 @@ antisymmetric in (a, b) (grad_b W_ba = -grad_a W_ab, Pi_ab = Pi_ba, |mu_ab| = |m
 psi_ba = -psi_ab), so b gets its share with the mass m_a, which halves the arithmetic of the
 pair loop. A pair with a ghost is evaluated by its fluid particle alone. The rates therefore
 go into rows too (`drho_rows`, `acc_rows`, `mu_rows`: b may lie in another thread's slice),
-which `sum_rate_rows` adds up (and adds gravity to) after the launch. On CUDA there is one row and
+which `sum_rate_rows` adds up (and adds gravity to) after the launch; `written_end` records how
+far each row was written. On CUDA there is one row and
 the atomics do the work.
 """
 import functools
@@ -61,6 +62,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         drho_rows: wp.array2d(dtype=float),
         acc_rows: wp.array2d(dtype=wp.vec2),
         mu_rows: wp.array2d(dtype=float),
+        written_end: wp.array(dtype=int),
         body_force: wp.array2d(dtype=wp.vec2),
         faces: BodyFaces,
         body_pos: wp.array(dtype=wp.vec2),
@@ -84,6 +86,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         hydrostatic_drho = eos.rho0 / (eos.c0 * eos.c0)
         acc = wp.vec2(0.0, 0.0)
         mu_abs_max = float(0.0)
+        last_b = a  # the last position this particle writes in its rows
         ix, iy = cell_of(cs, xa)
         for ghosts in range(2):  # the fluid's runs, then the ghosts'
             for row in range(wp.max(iy - CELLS_PER_RADIUS, 0), wp.min(iy + CELLS_PER_RADIUS, cs.ny - 1) + 1):
@@ -127,6 +130,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             wp.atomic_add(drho_rows, slot, b, drho_b)
                             wp.atomic_add(acc_rows, slot, b, m_a * force_ab)
                             wp.atomic_max(mu_rows, slot, b, mu_abs)
+                            last_b = wp.max(last_b, b)
                         elif wp.static(body_coupling):
                             k = cs.owner[b]
                             if k >= 0:
@@ -144,8 +148,16 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         wp.atomic_add(drho_rows, slot, a, drho)
         wp.atomic_add(acc_rows, slot, a, acc)
         wp.atomic_max(mu_rows, slot, a, mu_abs_max)
+        wp.atomic_max(written_end, slot, last_b + 1)
 
     return continuity_momentum
+
+
+@wp.kernel
+def running_max(values: wp.array(dtype=int)):
+    """values[k] = max(values[0..k]), in place (one thread; a few entries)."""
+    for k in range(1, values.shape[0]):
+        values[k] = wp.max(values[k], values[k - 1])
 
 
 @wp.kernel
@@ -153,22 +165,42 @@ def sum_rate_rows(
     drho_rows: wp.array2d(dtype=float),
     acc_rows: wp.array2d(dtype=wp.vec2),
     mu_rows: wp.array2d(dtype=float),
+    row_first: wp.array(dtype=int),
+    written_end: wp.array(dtype=int),
     index: wp.array(dtype=int),
     gravity: wp.vec2,
     drho_dt: wp.array(dtype=float),
     accel: wp.array(dtype=wp.vec2),
     mu_max: wp.array(dtype=float),
 ):
-    """The rates of each fluid particle from the rows of the threads' slices (eq. 8, eq. 11 + g),
-    from cell order (`index`: position -> fluid index) back to the state's order."""
+    """The rates of each fluid particle from the rows of the slices (eq. 8, eq. 11 + g), from cell
+    order (`index`: position -> fluid index) back to the state's order. Slice k (its particles
+    from row_first[k] on) writes its row only before written_end[k]: its own particles and the
+    neighbours after them, a few grid rows. Position j therefore reads only the rows of its own
+    slice and of the slices before it that reach it (the other entries are zero: the sums are
+    the same, in the same order), and clears what it read for the next pass, so the rows need no
+    zeroing of their own. `written_end` must hold its running maximum (`running_max`), so that
+    the walk back over the slices can stop at the first that cannot reach j."""
     j = wp.tid()
+    last = drho_rows.shape[0] - 1
+    own = wp.min(j * drho_rows.shape[0] / drho_rows.shape[1], last)  # about j's slice, then exactly:
+    while own > 0 and row_first[own] > j:
+        own -= 1
+    while own < last and row_first[own + 1] <= j:
+        own += 1
+    first = own
+    while first > 0 and written_end[first - 1] > j:
+        first -= 1
     drho = float(0.0)
     acc = wp.vec2(0.0, 0.0)
     mu = float(0.0)
-    for row in range(drho_rows.shape[0]):
+    for row in range(first, own + 1):
         drho += drho_rows[row, j]
         acc += acc_rows[row, j]
         mu = wp.max(mu, mu_rows[row, j])
+        drho_rows[row, j] = 0.0
+        acc_rows[row, j] = wp.vec2(0.0, 0.0)
+        mu_rows[row, j] = 0.0
     i = index[j]
     drho_dt[i] = drho
     accel[i] = acc + gravity

@@ -83,6 +83,8 @@ class Solver:
         self.drho_rows = wp.zeros((rows, n), dtype=float, device=dev)
         self.acc_rows = wp.zeros((rows, n), dtype=wp.vec2, device=dev)
         self.mu_rows = wp.zeros((rows, n), dtype=float, device=dev)
+        self.row_first = wp.array([first for first, _ in self.slices], dtype=int, device=dev)
+        self.written_end = wp.zeros(rows, dtype=int, device=dev)
         self.body_force_rows = wp.zeros((rows, self.body_force.shape[0]), dtype=wp.vec2, device=dev)
         self.wall_force_rows = wp.zeros((rows, self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
@@ -118,19 +120,19 @@ class Solver:
         m = self.model
         num = m.scene.numerics
         self.neighbours.build(x, v, rho, body)
-        for rows in (self.drho_rows, self.acc_rows, self.mu_rows):
-            rows.zero_()
+        self.written_end.zero_()  # the rate rows themselves are cleared by sum_rate_rows
         if self.has_bodies:
             self.body_force_rows.zero_()
             self.wall_force_rows.zero_()
         cell_ordered = self.neighbours.cell_ordered
         inputs = [cell_ordered, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
-                  self.drho_rows, self.acc_rows, self.mu_rows, self.body_force_rows, self.body_faces,
+                  self.drho_rows, self.acc_rows, self.mu_rows, self.written_end, self.body_force_rows, self.body_faces,
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
         self._launch_sliced(self.rates_kernel, inputs, slot=True)
+        self.launch(rates.running_max, 1, [self.written_end])
         self.launch(rates.sum_rate_rows, self.n_fluid,
-                    [self.drho_rows, self.acc_rows, self.mu_rows, cell_ordered.index, m.gravity, self.drho_dt,
-                     self.accel, self.mu_max])
+                    [self.drho_rows, self.acc_rows, self.mu_rows, self.row_first, self.written_end,
+                     cell_ordered.index, m.gravity, self.drho_dt, self.accel, self.mu_max])
         if self.has_bodies:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
                 self.launch(reduce.sum_rows, total.shape[0], [rows, total], key=id(total))

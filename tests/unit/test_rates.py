@@ -6,7 +6,7 @@ import warp as wp
 from warpsph.bodies import empty_faces
 from warpsph.initial import lattice, tait_b
 from warpsph.kernels.eos import TaitEOS, tait_pressure  # noqa: F401
-from warpsph.kernels.rates import continuity_momentum_kernel, sum_rate_rows
+from warpsph.kernels.rates import continuity_momentum_kernel, running_max, sum_rate_rows
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
 from sph_fixtures import in_cell_order, neighbour_set
 
@@ -33,12 +33,17 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     bf = wp.zeros((slices, 1), dtype=wp.vec2)
     kernel = continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0)
     edges = np.linspace(0, n, slices + 1).astype(int)
+    row_first = wp.array(edges[:-1], dtype=int)
+    written_end = wp.zeros(slices, dtype=int)
     for slot, (first, last) in enumerate(zip(edges[:-1], edges[1:])):
         wp.launch(kernel, dim=int(last - first),
-                  inputs=[cs, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), *rows, bf,
+                  inputs=[cs, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), *rows, written_end, bf,
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((slices, 1), dtype=wp.vec2),
                           slot, int(first)])
-    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, cs.index, wp.vec2(*gravity), drho, acc, mu])
+    wp.launch(running_max, dim=1, inputs=[written_end])
+    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, row_first, written_end, cs.index, wp.vec2(*gravity), drho, acc, mu])
+    for r in rows:  # read rows are left cleared for the next pass
+        assert not r.numpy().any()
     out = drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
     return (*out, mu.numpy().astype(np.float64)) if with_mu else out
 
@@ -81,12 +86,12 @@ def _direct_rates(sm_w_grad, x, v, rho, m, p, h, alpha, beta, delta, c_of_rho, g
 
 
 @pytest.mark.parametrize("slices, delta, cells_margin", [(1, 0.0, 1), (3, 0.0, 1), (1, 0.1, 1), (3, 0.1, 1),
-                                                         (3, 0.0, -4)])
+                                                         (3, 0.0, -4), (11, 0.0, 1)])
 def test_each_pair_once_equals_the_sum_over_every_pair(slices, delta, cells_margin):
     """The kernel evaluates a fluid pair once (by its lower position in cell order) and gives b
     its share; the result must be the plain double sum of eq. 8 and 11-13 over every ordered
     pair, to float32 round-off, also when the fluid is split into slices whose pairs cross
-    (rows). Catches a wrong sign or mass in b's share of any term (continuity, pressure,
+    (rows; with 11 slices of 13-14 particles a slice's neighbours reach past the next slice). Catches a wrong sign or mass in b's share of any term (continuity, pressure,
     artificial viscosity, the density diffusion), a lost or doubled pair, and a cell run that
     misses a cell: the last case has a grid 4 cells smaller than the fluid on every side, whose
     particles beyond it count in its border cells."""
