@@ -169,9 +169,12 @@ def sum_rate_rows(
     written_end: wp.array(dtype=int),
     index: wp.array(dtype=int),
     gravity: wp.vec2,
+    sound_speed: wp.array(dtype=float),
+    h: float,
     drho_dt: wp.array(dtype=float),
     accel: wp.array(dtype=wp.vec2),
     mu_max: wp.array(dtype=float),
+    dt_min: wp.array(dtype=float),
 ):
     """The rates of each fluid particle from the rows of the slices (eq. 8, eq. 11 + g), from cell
     order (`index`: position -> fluid index) back to the state's order. Slice k (its particles
@@ -180,7 +183,14 @@ def sum_rate_rows(
     slice and of the slices before it that reach it (the other entries are zero: the sums are
     the same, in the same order), and clears what it read for the next pass, so the rows need no
     zeroing of their own. `written_end` must hold its running maximum (`running_max`), so that
-    the walk back over the slices can stop at the first that cannot reach j."""
+    the walk back over the slices can stop at the first that cannot reach j.
+
+    With the rates complete, the limit of the adaptive time step is taken here too (no pass of
+    its own): dt_min[0] = min over particles of the force criterion sqrt(h/|f_a|) and the
+    acoustic-viscous criterion h/(c_a + max_b |mu_ab|) (Monaghan & Kos 1999; the caller
+    multiplies by the CFL number), c_a the sound speed of the evaluated state (`sound_speed`, in
+    cell order). dt_min must be reset before the launch; its atomic minimum is safe in one CPU
+    launch, and on CUDA."""
     j = wp.tid()
     last = drho_rows.shape[0] - 1
     own = wp.min(j * drho_rows.shape[0] / drho_rows.shape[1], last)  # about j's slice, then exactly:
@@ -203,5 +213,9 @@ def sum_rate_rows(
         mu_rows[row, j] = 0.0
     i = index[j]
     drho_dt[i] = drho
-    accel[i] = acc + gravity
+    f_a = acc + gravity
+    accel[i] = f_a
     mu_max[i] = mu
+    dt_force = wp.sqrt(h / wp.max(wp.length(f_a), 1.0e-12))
+    dt_cv = h / (sound_speed[j] + mu)
+    wp.atomic_min(dt_min, 0, wp.min(dt_force, dt_cv))

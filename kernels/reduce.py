@@ -1,26 +1,6 @@
-"""Reductions: the adaptive time step, the health check of the fluid state, and the per-thread
-partial sums of a sliced launch."""
+"""Reductions: the health check of the fluid state and the per-thread partial sums of a sliced
+launch (the adaptive time step's limit is taken with the rates, kernels/rates.py)."""
 import warp as wp
-
-from .eos import TaitEOS, tait_sound_speed
-
-
-@wp.kernel
-def time_step_limit(
-    accel: wp.array(dtype=wp.vec2),
-    mu_max: wp.array(dtype=float),
-    rho: wp.array(dtype=float),
-    eos: TaitEOS,
-    h: float,
-    dt_min: wp.array(dtype=float),
-):
-    """min over particles of the force criterion sqrt(h/|f_a|) and the acoustic-viscous criterion
-    h/(c_a + max_b |mu_ab|) (Monaghan & Kos 1999); the caller multiplies by the CFL number."""
-    i = wp.tid()
-    f = wp.length(accel[i])
-    dt_force = wp.sqrt(h / wp.max(f, 1.0e-12))
-    dt_cv = h / (tait_sound_speed(eos, rho[i]) + mu_max[i])
-    wp.atomic_min(dt_min, 0, wp.min(dt_force, dt_cv))
 
 
 @wp.kernel

@@ -126,11 +126,12 @@ def resume_run(run_dir: Path = typer.Argument(..., help="the output directory of
                device: str = DEVICE, quiet: bool = QUIET):
     """Continue an interrupted run from its last checkpoint, appending to the same files."""
     from .runner import RunStopped, resume
+    from .simulation import CheckpointError
 
     device = _resolve_device(device)
     try:
         result = resume(_run_dir(run_dir), device=device, progress=not quiet and console.is_terminal)
-    except FileNotFoundError as exc:
+    except (FileNotFoundError, CheckpointError) as exc:
         _fail(str(exc))
     except RunStopped as exc:
         _fail(str(exc), code=1)

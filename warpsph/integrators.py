@@ -43,7 +43,7 @@ class PredictorCorrector:
         s = self.solver
         body = state.body
         self._start_rates(state)
-        dt = s.time_step(state.rho)
+        dt = s.time_step()
         s.launch(integrate.euler_update, s.n_fluid,
                  [state.x, state.v, state.rho, state.v, s.accel, s.drho_dt, 0.5 * dt,
                   self.x_half, self.v_half, self.rho_half], key="predictor")
@@ -81,7 +81,7 @@ class PredictEvaluateCorrect(PredictorCorrector):
     def rate_arrays(self) -> dict:
         """The last evaluation's rates, which the next predictor uses (saved with a checkpoint)."""
         s = self.solver
-        arrays = {"rate_accel": s.accel, "rate_drho_dt": s.drho_dt, "rate_mu_max": s.mu_max}
+        arrays = {"rate_accel": s.accel, "rate_drho_dt": s.drho_dt, "rate_mu_max": s.mu_max, "rate_dt_min": s.dt_min}
         if s.has_bodies:
             arrays["rate_body_accel"] = s.body_accel
         return arrays
@@ -119,7 +119,7 @@ class Verlet:
     def step(self, state) -> float:
         s = self.solver
         s.eval_rates(state.x, state.v, state.rho, state.body)
-        dt = s.time_step(state.rho)
+        dt = s.time_step()
         euler = state.step == 0 or state.step % self.euler_every == 0 or state.history.pop("euler", False)
         s.launch(integrate.verlet_update, s.n_fluid,
                  [state.x, state.v, state.v_prev, state.rho, state.rho_prev, s.accel, s.drho_dt, dt, state.dt_prev,

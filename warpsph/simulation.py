@@ -16,6 +16,10 @@ class BlowUpError(RuntimeError):
     """The state became non-physical (NaN, particles outside the tank, density out of range)."""
 
 
+class CheckpointError(ValueError):
+    """A checkpoint lacks what this version needs to continue the run exactly."""
+
+
 class Simulation:
     def __init__(self, scene: Scene, device: str = "cpu"):
         init_warp()
@@ -131,6 +135,9 @@ def load_checkpoint(sim: Simulation, path) -> dict:
             if name in f:  # body_reflections is absent in checkpoints written before the body safeguard
                 getattr(sim.solver, name).assign(f[name][()])
         for name, arr in sim.integrator.rate_arrays().items():
+            if name not in f:  # e.g. rate_dt_min, which pec checkpoints carry since the time step is taken with the rates
+                raise CheckpointError(f"{path} has no {name!r}: it was written by an older warpsph, which this one "
+                                      f"cannot continue exactly; start the run again")
             arr.assign(f[name][()])
         st.time = float(f.attrs["time"])
         st.step = int(f.attrs["step"])

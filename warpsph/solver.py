@@ -130,9 +130,11 @@ class Solver:
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
         self._launch_sliced(self.rates_kernel, inputs, slot=True)
         self.launch(rates.running_max, 1, [self.written_end])
+        self.dt_min.fill_(1.0e30)
         self.launch(rates.sum_rate_rows, self.n_fluid,
                     [self.drho_rows, self.acc_rows, self.mu_rows, self.row_first, self.written_end,
-                     cell_ordered.index, m.gravity, self.drho_dt, self.accel, self.mu_max])
+                     cell_ordered.index, m.gravity, cell_ordered.c, m.h, self.drho_dt, self.accel, self.mu_max,
+                     self.dt_min])
         if self.has_bodies:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
                 self.launch(reduce.sum_rows, total.shape[0], [rows, total], key=id(total))
@@ -161,11 +163,10 @@ class Solver:
             return
         self.team.run([launch.prepare(kernel, count, args(i, first), key=i) for i, (first, count) in enumerate(self.slices)])
 
-    def time_step(self, rho: wp.array) -> float:
-        """Adaptive dt from the rates of the last evaluation (CFL x min of force and acoustic limits)."""
+    def time_step(self) -> float:
+        """Adaptive dt from the last evaluation (CFL x min of its force and acoustic limits, taken
+        with its rates: kernels/rates.py, sum_rate_rows)."""
         m = self.model
-        self.dt_min.fill_(1.0e30)
-        self.launch(reduce.time_step_limit, self.n_fluid, [self.accel, self.mu_max, rho, m.eos, m.h, self.dt_min])
         dt = m.scene.numerics.cfl * float(self.dt_min.numpy()[0])
         if self.nu > 0.0:
             dt = min(dt, self.dt_viscous)

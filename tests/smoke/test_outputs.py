@@ -131,9 +131,9 @@ def test_a_collapsing_time_step_stops_the_run_and_keeps_its_files(tmp_path, monk
     original = Solver.time_step
     calls = {"n": 0}
 
-    def time_step(self, rho):
+    def time_step(self):
         calls["n"] += 1
-        return original(self, rho) if calls["n"] < 40 else -float("inf")
+        return original(self) if calls["n"] < 40 else -float("inf")
 
     monkeypatch.setattr(Solver, "time_step", time_step)
     scene = load_scene_file(scene_path("tank"), ["numerics.resolution=10", "run.t_end=1.0"])

@@ -18,10 +18,11 @@ def _eos(c0=20.0):
 
 
 def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0,
-           slices=1, with_mu=False, cells_margin=1):
+           slices=1, with_mu=False, cells_margin=1, with_dt=False):
     """The kernel as the solver runs it: on the set in cell order (`cells_margin`: spare cells
     of the grid around the points; negative: points beyond it), `slices` launches over
-    contiguous ranges, each adding to its own row, then the rows summed."""
+    contiguous ranges, each adding to its own row, then the rows summed. `with_dt`: also the
+    time-step limit taken with the sum, and the sound speeds in the state's order."""
     radius = sm.support * h
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
     n = len(x)
@@ -41,10 +42,16 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((slices, 1), dtype=wp.vec2),
                           slot, int(first)])
     wp.launch(running_max, dim=1, inputs=[written_end])
-    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, row_first, written_end, cs.index, wp.vec2(*gravity), drho, acc, mu])
+    dt_min = wp.full(1, 1.0e30, dtype=float)
+    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, row_first, written_end, cs.index, wp.vec2(*gravity), cs.c, h,
+                                            drho, acc, mu, dt_min])
     for r in rows:  # read rows are left cleared for the next pass
         assert not r.numpy().any()
     out = drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
+    if with_dt:
+        c = np.empty(n)
+        c[cs.index.numpy()[:n]] = cs.c.numpy()[:n]
+        return (*out, mu.numpy().astype(np.float64), c, float(dt_min.numpy()[0]))
     return (*out, mu.numpy().astype(np.float64)) if with_mu else out
 
 
@@ -192,3 +199,29 @@ def test_density_diffusion_leaves_hydrostatic_density_alone_and_smooths_a_layer(
     d2, _ = _rates(sm, x, np.zeros((n, 2)), bumped, rho * dx * dx, np.zeros(n), 1.33 * dx, viscosity=False,
                    gravity=(0.0, -g), delta=0.1)
     assert np.all(d2[layer & inside] < 0) and np.all(d2[inside & ~layer & (np.abs(x[:, 1] - 0.155) < 1.5 * dx)] > 0)
+
+
+def test_time_step_limit_taken_with_the_rates():
+    """sum_rate_rows takes min_a of sqrt(h / |f_a|) and h / (c_a + max_b |mu_ab|) (Monaghan & Kos
+    1999) over the completed rates, c_a = c0 (rho_a / rho0)^3 for gamma = 7 (eq. 9). Catches a
+    limit taken before the rows are summed (a slice's share missing), one read at the wrong
+    position (cell order against the state's), and a lost criterion: the state is built so that
+    the acoustic criterion decides for some particles and the force criterion is checked on its
+    own."""
+    sm = SMOOTHING_FUNCTIONS["gaussian"]
+    dx = 0.02
+    x, v, rho, p, m = _disordered_fluid(11, 0.3, 0.2, dx)
+    h = 1.33 * dx
+    drho, acc, mu, c, dt = _rates(sm, x, v, rho, m, p, h, gravity=(0.0, -9.81), slices=3, with_dt=True)
+    e = _eos()
+    np.testing.assert_allclose(c, e.c0 * (rho / e.rho0) ** 3, rtol=1e-5)
+    force = np.sqrt(h / np.linalg.norm(acc, axis=1))
+    acoustic = h / (c + mu)
+    assert dt == pytest.approx(min(force.min(), acoustic.min()), rel=1e-5)
+    assert acoustic.min() < force.min()
+    # at rest with large pressure differences the force criterion decides (f > c^2 / h)
+    drho2, acc2, mu2, c2, dt2 = _rates(sm, x, 0 * v, rho, m, 2000 * p, h, gravity=(0.0, -9.81), slices=3,
+                                       with_dt=True)
+    force2 = np.sqrt(h / np.linalg.norm(acc2, axis=1))
+    assert force2.min() < (h / (c2 + mu2)).min()
+    assert dt2 == pytest.approx(force2.min(), rel=1e-5)
