@@ -183,3 +183,19 @@ def test_a_kill_in_the_middle_of_a_flush_leaves_the_previous_complete_file(tmp_p
         np.testing.assert_array_equal(f["probes/b"][()], [1.0, 3.0])
         np.testing.assert_array_equal(f["probes/a"][()], [2.0, 4.0])
         assert f.attrs["status"] == "running"
+
+
+def test_resume_of_a_checkpoint_without_pec_rates_is_a_clear_error(tmp_path, monkeypatch):
+    """A pec checkpoint from before the time-step limit was carried with the rates cannot be
+    continued exactly: resume says so (exit 2) instead of stepping with a zero time step."""
+    scene = load_scene_file(scene_path("tank"), ["numerics.resolution=10", "run.t_end=0.05", "run.checkpoint_every=1",
+                                                 "run.output_interval=0.01", "run.frame_rate=100",
+                                                 "numerics.integrator=pec"])
+    with monkeypatch.context() as m:
+        m.setattr(Simulation, "advance", _interrupting(30))
+        with pytest.raises(runner.RunStopped):
+            runner.run(scene, tmp_path / "r", progress=False, usd=False)
+    with h5py.File(tmp_path / "r" / "checkpoint.h5", "a") as f:
+        del f["rate_dt_min"]
+    res = CliRunner().invoke(app, ["resume", str(tmp_path / "r")])
+    assert res.exit_code == 2 and "rate_dt_min" in res.output and "older warpsph" in res.output
