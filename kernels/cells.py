@@ -16,7 +16,7 @@ so no neighbour is lost, and the distance test rejects the rest.
 """
 import warp as wp
 
-from .eos import TaitEOS, tait_sound_speed
+from .eos import TaitEOS, tait_sound_speed_of_state
 from .neighbours import NeighbourSet, planar
 
 CELLS_PER_RADIUS = wp.constant(2)
@@ -98,15 +98,17 @@ def counting_sort(keys: wp.array(dtype=int), count: int, cs: CellOrderedSet):
 
 @wp.kernel
 def copy_in_cell_order(nb: NeighbourSet, eos: TaitEOS, cs: CellOrderedSet):
-    """The set in cell order, with each particle's P/rho^2 and sound speed."""
+    """The set in cell order, with each particle's P/rho^2 and sound speed (every particle's
+    (rho, P) is Tait-consistent: the fluid's P comes from its rho, a ghost's rho from its P)."""
     j = wp.tid()
     i = cs.index[j]
     cs.x[j] = planar(nb.x[i])
     cs.v[j] = nb.v[i]
     rho = nb.rho[i]
+    p = nb.p[i]
     cs.rho[j] = rho
     cs.m[j] = nb.m[i]
-    cs.p_over_rho2[j] = nb.p[i] / (rho * rho)
-    cs.c[j] = tait_sound_speed(eos, rho)
+    cs.p_over_rho2[j] = p / (rho * rho)
+    cs.c[j] = tait_sound_speed_of_state(eos, rho, p)
     cs.owner[j] = nb.owner[i]
     cs.face[j] = nb.face[i]

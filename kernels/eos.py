@@ -22,9 +22,12 @@ def tait_density(eos: TaitEOS, p: float) -> float:
 
 
 @wp.func
-def tait_sound_speed(eos: TaitEOS, rho: float) -> float:
-    """c = sqrt(dP/drho) = c0 (rho/rho0)^((gamma-1)/2)."""
-    return eos.c0 * wp.pow(rho / eos.rho0, 0.5 * (eos.gamma - 1.0))
+def tait_sound_speed_of_state(eos: TaitEOS, rho: float, p: float) -> float:
+    """c = sqrt(dP/drho) = c0 (rho/rho0)^((gamma-1)/2), from a Tait-consistent pair (rho, P):
+    dP/drho = gamma (P + B) / rho, a square root instead of a power (a quarter of its cost).
+    P + B is kept positive: a tension beyond -B has no Tait density (tait_density clamps it) and
+    a state there is reported by the health check."""
+    return wp.sqrt(eos.gamma * wp.max(p + eos.b, 1.0e-6 * eos.b) / rho)
 
 
 @wp.kernel
@@ -37,3 +40,10 @@ def pressure_from_density(eos: TaitEOS, rho: wp.array(dtype=float), p: wp.array(
 def density_from_pressure(eos: TaitEOS, p: wp.array(dtype=float), rho: wp.array(dtype=float)):
     i = wp.tid()
     rho[i] = tait_density(eos, p[i])
+
+
+@wp.kernel
+def sound_speed_of_state(eos: TaitEOS, rho: wp.array(dtype=float), p: wp.array(dtype=float),
+                         c: wp.array(dtype=float)):
+    i = wp.tid()
+    c[i] = tait_sound_speed_of_state(eos, rho[i], p[i])

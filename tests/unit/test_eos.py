@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from warpsph.kernels.eos import TaitEOS, density_from_pressure, pressure_from_density
+from warpsph.kernels.eos import TaitEOS, density_from_pressure, pressure_from_density, sound_speed_of_state
 from warpsph.initial import eos_hydrostatic_pressure, tait_b
 
 
@@ -36,3 +36,16 @@ def test_eos_hydrostatic_solves_the_ode():
     rho = rho0 * (p / b + 1) ** (1 / gamma)
     np.testing.assert_allclose(np.gradient(p, d), rho * g, rtol=1e-5)
     assert p[-1] / (rho0 * g * H) - 1 == pytest.approx(0.005, abs=0.0005)
+
+
+def test_sound_speed_from_the_state_is_the_derivative_of_eq_9():
+    """c = sqrt(gamma (P + B) / rho) of a Tait state equals c0 (rho/rho0)^((gamma-1)/2) =
+    sqrt(dP/drho) (a wrong factor or exponent would miss by percents), for gamma = 7 and 1.4."""
+    for gamma in (7.0, 1.4):
+        eos = _eos(gamma=gamma)
+        rho = np.array([950.0, 990.0, 1000.0, 1005.0, 1030.0], dtype=np.float32)
+        p, c = wp.zeros(5, dtype=float), wp.zeros(5, dtype=float)
+        wp.launch(pressure_from_density, dim=5, inputs=[eos, wp.array(rho, dtype=float), p])
+        wp.launch(sound_speed_of_state, dim=5, inputs=[eos, wp.array(rho, dtype=float), p, c])
+        expected = 20.0 * (rho.astype(np.float64) / 1000.0) ** ((gamma - 1) / 2)
+        np.testing.assert_allclose(c.numpy(), expected, rtol=2e-6)

@@ -56,14 +56,16 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
 
 
 def _disordered_fluid(seed: int, width: float, height: float, dx: float):
-    """A jittered lattice with random velocities, densities (1 %) and pressures: x, v, rho, p, m."""
+    """A jittered lattice with random velocities and densities (1 %), and their Tait pressures
+    (eq. 9: the solver derives the sound speed from the pair): x, v, rho, p, m."""
     rng = np.random.default_rng(seed)
     x = lattice(0, width, 0, height, dx)
     x = x + rng.uniform(-0.3, 0.3, x.shape) * dx
     n = len(x)
     v = rng.normal(0, 0.5, (n, 2))
     rho = 1000.0 * (1 + rng.uniform(-0.01, 0.01, n))
-    p = rng.uniform(0, 2000, n)
+    e = _eos()
+    p = e.b * ((rho / e.rho0) ** e.gamma - 1.0)
     return x, v, rho, p, rho * dx * dx
 
 
@@ -219,9 +221,8 @@ def test_time_step_limit_taken_with_the_rates():
     acoustic = h / (c + mu)
     assert dt == pytest.approx(min(force.min(), acoustic.min()), rel=1e-5)
     assert acoustic.min() < force.min()
-    # at rest with large pressure differences the force criterion decides (f > c^2 / h)
-    drho2, acc2, mu2, c2, dt2 = _rates(sm, x, 0 * v, rho, m, 2000 * p, h, gravity=(0.0, -9.81), slices=3,
-                                       with_dt=True)
+    # at rest under a strong body force the force criterion decides (f > c^2 / h)
+    drho2, acc2, mu2, c2, dt2 = _rates(sm, x, 0 * v, rho, m, p, h, gravity=(0.0, -2.0e5), slices=3, with_dt=True)
     force2 = np.sqrt(h / np.linalg.norm(acc2, axis=1))
     assert force2.min() < (h / (c2 + mu2)).min()
     assert dt2 == pytest.approx(force2.min(), rel=1e-5)
