@@ -38,6 +38,7 @@ class CellOrderedSet:
     x: wp.array(dtype=wp.vec2)
     v: wp.array(dtype=wp.vec2)
     rho: wp.array(dtype=float)
+    p: wp.array(dtype=float)
     m: wp.array(dtype=float)
     p_over_rho2: wp.array(dtype=float)  # P / rho^2 and the sound speed c (eq. 11, 12), per particle,
     c: wp.array(dtype=float)  # so that the pair loop needs no power or division for them
@@ -107,6 +108,7 @@ def copy_in_cell_order(nb: NeighbourSet, eos: TaitEOS, cs: CellOrderedSet):
     rho = nb.rho[i]
     p = nb.p[i]
     cs.rho[j] = rho
+    cs.p[j] = p
     cs.m[j] = nb.m[i]
     cs.p_over_rho2[j] = p / (rho * rho)
     cs.c[j] = tait_sound_speed_of_state(eos, rho, p)

@@ -4,6 +4,7 @@ import math
 
 import warp as wp
 
+from .cells import CELLS_PER_RADIUS, CellOrderedSet, cell_of, row_run
 from .neighbours import OWNER_FLUID, NeighbourSet, planar
 
 # Below this kernel coverage sum_b V_b W_ab a probe point is taken as dry (atmospheric, P = 0): a
@@ -14,27 +15,31 @@ SQRT_PI = wp.constant(math.sqrt(math.pi))
 
 @functools.cache
 def shepard_pressure_kernel(smoothing):
-    """P(x) = sum_b V_b P_b W(x - x_b) / sum_b V_b W(x - x_b) over fluid and ghosts (Shepard).
-    The kernel coverage sum_b V_b W(x - x_b) is written too: it is 1 where the support is full."""
+    """P(x) = sum_b V_b P_b W(x - x_b) / sum_b V_b W(x - x_b) over fluid and ghosts (Shepard),
+    read from the set in cell order (kernels/cells.py; a probe every step, as the wedges' body
+    monitor samples, then needs no HashGrid). The kernel coverage sum_b V_b W(x - x_b) is written
+    too: it is 1 where the support is full."""
     w = smoothing.w
 
     @wp.kernel(module="unique")
-    def shepard_pressure(nb: NeighbourSet, points: wp.array(dtype=wp.vec3), h: float,
+    def shepard_pressure(cs: CellOrderedSet, points: wp.array(dtype=wp.vec3), h: float,
                          radius: float, pressure: wp.array(dtype=float), coverage_out: wp.array(dtype=float)):
         i = wp.tid()
-        xi = points[i]
+        xi = planar(points[i])
         radius2 = radius * radius
         coverage = float(0.0)
         weighted = float(0.0)
-        b = int(0)
-        query = wp.hash_grid_query(nb.grid, xi, radius)
-        while wp.hash_grid_query_next(query, b):
-            r_ab = planar(xi - nb.x[b])
-            r2 = wp.dot(r_ab, r_ab)
-            if r2 < radius2:
-                vw = nb.m[b] / nb.rho[b] * wp.static(w)(wp.sqrt(r2), h)
-                coverage += vw
-                weighted += vw * nb.p[b]
+        ix, iy = cell_of(cs, xi)
+        for ghosts in range(2):
+            for row in range(wp.max(iy - CELLS_PER_RADIUS, 0), wp.min(iy + CELLS_PER_RADIUS, cs.ny - 1) + 1):
+                run_first, run_end = row_run(cs, ghosts, row, ix)
+                for b in range(run_first, run_end):
+                    r_ab = xi - cs.x[b]
+                    r2 = wp.dot(r_ab, r_ab)
+                    if r2 < radius2:
+                        vw = cs.m[b] / cs.rho[b] * wp.static(w)(wp.sqrt(r2), h)
+                        coverage += vw
+                        weighted += vw * cs.p[b]
         coverage_out[i] = coverage
         if coverage > DRY_COVERAGE:
             pressure[i] = weighted / coverage

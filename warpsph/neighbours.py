@@ -4,13 +4,13 @@ Every pass over neighbours (rates, MLS, shifting, laminar viscosity, probes) rea
 pipeline builds: the fluid first, then the bodies' boundary: their fixed boundary particles
 (kernels/boundary.py) and the mirror ghosts of convex bodies (paper section 2.6, extended to
 moving bodies, kernels/bodies.py), then the ghosts of the walls, which also image the body
-ghosts (kernels/ghosts.py). The rates and the MLS re-initialisation read a copy of the set in
-cell order with each particle's P/rho^2 and sound speed (`cell_ordered`, kernels/cells.py); the
-other passes (probes, shifting, laminar viscosity, boundary particles) query a HashGrid over the
-set (`nb`), which is built only when one of them asks for it, so a step that runs no such pass
-does not pay for it. A build from
-the same state arrays as the last one can be skipped once (`reuse_once`): a probe sample builds
-the set of the state the next evaluation starts from.
+ghosts (kernels/ghosts.py). The rates, the MLS re-initialisation and the pressure probes read a
+copy of the set in cell order with each particle's P/rho^2 and sound speed (`cell_ordered`,
+kernels/cells.py); the other passes (shifting, laminar viscosity, boundary particles, the dam
+break's front) query a HashGrid over the set (`nb`), which is built only when one of them asks
+for it, so a scene that runs no such pass does not pay for it. A build from the same state
+arrays as the last one can be skipped once (`reuse_once`): a probe sample builds the set of the
+state the next evaluation starts from.
 """
 from __future__ import annotations
 
@@ -225,7 +225,7 @@ def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, devic
     cs.nx, cs.ny = int(dims[0]), int(dims[1])
     cs.start = wp.zeros(2 * cs.nx * cs.ny + 1, dtype=int, device=device)
     cs.index = wp.zeros(capacity, dtype=int, device=device)
-    for name, dtype in (("x", wp.vec2), ("v", wp.vec2), ("rho", float), ("m", float), ("p_over_rho2", float),
+    for name, dtype in (("x", wp.vec2), ("v", wp.vec2), ("rho", float), ("p", float), ("m", float), ("p_over_rho2", float),
                         ("c", float), ("owner", int), ("face", int)):
         setattr(cs, name, wp.zeros(capacity, dtype=dtype, device=device))
     return cs

@@ -57,13 +57,14 @@ class ProbeSet:
         out = np.zeros(len(self.names))
         if not self.builds_neighbours:
             return out
-        nb = solver.neighbours_of(state, unchanged)
+        neighbours = solver.neighbours_of(state, unchanged)
         if self.bodies is not None:
-            sensors = self.bodies.sample(solver, nb, state)
+            sensors = self.bodies.sample(solver, neighbours.cell_ordered, state)
             out[len(self.names) - len(sensors):] = sensors
         if self._points is not None:
             wp.launch(self._shepard, dim=self._points.shape[0],
-                      inputs=[nb, self._points, m.h, m.radius, self._pressure_out, self._coverage_out],
+                      inputs=[neighbours.cell_ordered, self._points, m.h, m.radius, self._pressure_out,
+                              self._coverage_out],
                       device=m.device)
             values = self._pressure_out.numpy()
             for i, a, b in self._pressure_slices:
@@ -71,13 +72,13 @@ class ProbeSet:
         if self._gauge_x is not None:
             self._gauge_out.zero_()
             wp.launch(probe_kernels.wave_gauge_height, dim=solver.n_fluid,
-                      inputs=[state.x, nb.m, state.rho, self._gauge_x, m.h, self._gauge_out],
+                      inputs=[state.x, neighbours.masses, state.rho, self._gauge_x, m.h, self._gauge_out],
                       device=m.device)
             values = self._gauge_out.numpy()
             for k, (i, _x) in enumerate(self._gauges):
                 out[i] = values[k]
         for i, kind in self._extremes:
-            out[i] = self._extreme(nb, solver.n_fluid, kind)
+            out[i] = self._extreme(neighbours.nb, solver.n_fluid, kind)
         return out
 
     def _extreme(self, nb, n_fluid: int, kind: str) -> float:
@@ -197,7 +198,7 @@ class BodyMonitor:
                 out[i] = float(np.sum(bins[near] * self.bin_width[near]) / np.sum(self.bin_width[near]))
         return out
 
-    def sample(self, solver, nb, state) -> np.ndarray:
+    def sample(self, solver, cell_ordered, state) -> np.ndarray:
         """Sensor pressures (wall pressure from the exchanged force); the body record of the same
         instant, with the Shepard-interpolated face pressure and its integral as the cross-check,
         is kept in self.last."""
@@ -207,7 +208,7 @@ class BodyMonitor:
         pts = np.zeros((len(face_world), 3), dtype=np.float32)
         pts[:, :2] = face_world
         self._points.assign(pts)
-        wp.launch(self._shepard, dim=len(face_world), inputs=[nb, self._points, m.h, m.radius,
+        wp.launch(self._shepard, dim=len(face_world), inputs=[cell_ordered, self._points, m.h, m.radius,
                                                                 self._pressure, self._coverage], device=m.device)
         face_p = self._pressure.numpy().astype(np.float64)
         # pressure integral F = -sum p n ds over the faces inside the domain (x >= 0 with a symmetry

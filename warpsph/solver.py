@@ -101,11 +101,12 @@ class Solver:
         """The current neighbour set (fluid first, then ghosts), with its HashGrid."""
         return self.neighbours.nb
 
-    def neighbours_of(self, state, unchanged: bool = False) -> NeighbourSet:
-        """The neighbour set of a state, built, or kept where the last build was of the same arrays
-        and they are `unchanged` since (see also NeighbourPipeline.reuse_once)."""
+    def neighbours_of(self, state, unchanged: bool = False) -> NeighbourPipeline:
+        """The neighbours of a state (the pipeline, whose `cell_ordered` and `nb` hold its set),
+        built, or kept where the last build was of the same arrays and they are `unchanged` since
+        (see also NeighbourPipeline.reuse_once)."""
         self.neighbours.build(state.x, state.v, state.rho, state.body, unchanged=unchanged)
-        return self.neighbours.nb
+        return self.neighbours
 
     def body_loads(self) -> dict:
         """What the last evaluation gave the bodies, as device arrays: `force` (the whole body's

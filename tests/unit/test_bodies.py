@@ -26,7 +26,7 @@ def _coverage(sim, points):
     p = wp.zeros(len(points), dtype=float)
     c = wp.zeros(len(points), dtype=float)
     wp.launch(shepard_pressure_kernel(m.smoothing), dim=len(points),
-              inputs=[sim.solver.nb, wp.array(pts, dtype=wp.vec3), m.h, m.radius, p, c])
+              inputs=[sim.solver.neighbours.cell_ordered, wp.array(pts, dtype=wp.vec3), m.h, m.radius, p, c])
     return c.numpy()
 
 

@@ -18,7 +18,8 @@ def _coverage(sim, points):
     pa = wp.array(pts, dtype=wp.vec3)
     p = wp.zeros(len(points), dtype=float)
     cov = wp.zeros(len(points), dtype=float)
-    wp.launch(shepard_pressure_kernel(m.smoothing), dim=len(points), inputs=[sim.solver.nb, pa, m.h, m.radius, p, cov])
+    wp.launch(shepard_pressure_kernel(m.smoothing), dim=len(points),
+              inputs=[sim.solver.neighbours.cell_ordered, pa, m.h, m.radius, p, cov])
     return cov.numpy(), p.numpy()
 
 

@@ -8,7 +8,7 @@ import warp as wp
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
 from warpsph.initial import lattice
 from warpsph.kernels.probes import shepard_pressure_kernel
-from sph_fixtures import neighbour_set
+from sph_fixtures import in_cell_order, neighbour_set
 
 
 def _eval(sm, r, h):
@@ -99,5 +99,5 @@ def test_lattice_sum_is_one_inside(name, h_over_dx):
     pts = wp.array(centre, dtype=wp.vec3)
     p = wp.zeros(1, dtype=float)
     cov = wp.zeros(1, dtype=float)
-    wp.launch(shepard_pressure_kernel(sm), dim=1, inputs=[nb, pts, h, radius, p, cov])
+    wp.launch(shepard_pressure_kernel(sm), dim=1, inputs=[in_cell_order(nb, x, radius), pts, h, radius, p, cov])
     assert cov.numpy()[0] == pytest.approx(1.0, abs=5e-3)
