@@ -5,6 +5,7 @@ import numpy as np
 import warp as wp
 
 from .kernels import probes as probe_kernels
+from .launches import LaunchCache
 
 SENSOR_FACE_POINTS = 5  # points across a sensor's face for a face-averaged pressure
 
@@ -41,7 +42,8 @@ class ProbeSet:
         self._gauge_out = wp.zeros(len(self._gauges), dtype=float, device=dev) if self._gauges else None
         self._extreme_out = wp.zeros(1, dtype=float, device=dev)
         self._shepard = probe_kernels.shepard_pressure_kernel(model.smoothing)
-        self.bodies = BodyMonitor(model) if model.bodies is not None else None
+        self.launch = LaunchCache(dev)
+        self.bodies = BodyMonitor(model, self.launch) if model.bodies is not None else None
         # whether a sample rebuilds the neighbour set (a scene with nothing to measure skips it)
         self.builds_neighbours = bool(self.names) or self.bodies is not None
         for name in sensor_names:
@@ -62,10 +64,9 @@ class ProbeSet:
             sensors = self.bodies.sample(solver, neighbours.cell_ordered, state)
             out[len(self.names) - len(sensors):] = sensors
         if self._points is not None:
-            wp.launch(self._shepard, dim=self._points.shape[0],
-                      inputs=[neighbours.cell_ordered, self._points, m.h, m.radius, self._pressure_out,
-                              self._coverage_out],
-                      device=m.device)
+            self.launch(self._shepard, self._points.shape[0],
+                        [neighbours.cell_ordered, self._points, m.h, m.radius, self._pressure_out, self._coverage_out],
+                        key="points")
             values = self._pressure_out.numpy()
             for i, a, b in self._pressure_slices:
                 out[i] = values[a:b].mean()
@@ -112,10 +113,11 @@ class BodyMonitor:
     every face and its integral (the cross-check of the momentum-exchange force), and the body
     kinematics. `sensor_local` is each sensor's position in the body frame."""
 
-    def __init__(self, model):
+    def __init__(self, model, launch: LaunchCache):
         from .bodies import face_starts, faces_of, sensor_on_outline, sensor_point
 
         self.model = model
+        self.launch = launch
         geom = model.bodies
         self.names = geom.names
         dev = model.device
@@ -208,8 +210,8 @@ class BodyMonitor:
         pts = np.zeros((len(face_world), 3), dtype=np.float32)
         pts[:, :2] = face_world
         self._points.assign(pts)
-        wp.launch(self._shepard, dim=len(face_world), inputs=[cell_ordered, self._points, m.h, m.radius,
-                                                                self._pressure, self._coverage], device=m.device)
+        self.launch(self._shepard, len(face_world), [cell_ordered, self._points, m.h, m.radius, self._pressure,
+                                                     self._coverage], key="faces")
         face_p = self._pressure.numpy().astype(np.float64)
         # pressure integral F = -sum p n ds over the faces inside the domain (x >= 0 with a symmetry
         # plane, then doubled for y like the momentum-exchange force)
