@@ -101,11 +101,22 @@ def run_scene(source: Path, scene: str, sets: list[str], out: Path) -> None:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
 
 
+def median_run(runs: list[dict]) -> dict:
+    """The run of median wall time (the lower of the two middle ones for an even count), with
+    every run's wall time: this machine's speed drifts by up to 1.6x within an hour, and rounds
+    that alternate the versions see the same drift."""
+    ordered = sorted(runs, key=lambda r: r["wall_s"])
+    row = dict(ordered[(len(ordered) - 1) // 2])
+    if len(runs) > 1:
+        row["wall_s_rounds"] = " ".join(str(r["wall_s"]) for r in runs)
+    return row
+
+
 def measure(source: Path, version: str, scene: str, resolution: str, label: str, sets: list[str],
-            extra: list[str], work: Path) -> dict:
+            extra: list[str], work: Path, tag: str = "") -> dict:
     from warpsph.validate import validate_run
 
-    out = work / f"{version}-{label}-{scene}-{resolution.replace('/', '_')}" / "run"
+    out = work / f"{version}-{label}-{scene}-{resolution.replace('/', '_')}{tag}" / "run"
     out.parent.mkdir(parents=True)
     run_scene(source, scene, [*SCENES[scene]["sets"], f"numerics.resolution={resolution}", *sets, *extra], out)
     m, _rows = validate_run(scene, out, plots=False)
@@ -186,6 +197,9 @@ def main(argv=None) -> int:
     ap.add_argument("--baseline", help="a commit to run beside this checkout (its scene files, no --setting)")
     ap.add_argument("--pysph-python", help="python of a PySPH venv: PySPH's dam break beside the settings")
     ap.add_argument("--threads", type=int, default=2, help="numerics.cpu_threads of every run")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="rounds of the runs (versions and settings alternated in each round); a row keeps the "
+                         "run of median wall time and lists every round's [default: 1]")
     ap.add_argument("--out", type=Path, default=RESULTS / "bench", help="table stem (.csv, .md, .png)")
     ap.add_argument("--plot-only", action="store_true", help="only redraw the .md and .png from the .csv")
     args = ap.parse_args(argv)
@@ -205,12 +219,18 @@ def main(argv=None) -> int:
                     for res in args.resolution or SCENES[scene]["resolutions"]:
                         runs = [(args.baseline, base, "paper", [])] if base else []
                         runs += [("this checkout", ROOT, label, sets) for label, sets in settings]
-                        for version, source, label, sets in runs:
-                            row = {**measure(source, version, scene, res, label, sets + threads, args.extra, work),
-                                   **info, "threads": args.threads}
-                            if source is not ROOT:
-                                row["commit"] = version
-                            print(row, flush=True)
+                        rounds = {i: [] for i in range(len(runs))}
+                        for _round in range(max(args.repeat, 1)):
+                            for i, (version, source, label, sets) in enumerate(runs):
+                                row = {**measure(source, version, scene, res, label, sets + threads, args.extra,
+                                                 work, tag=str(_round)),
+                                       **info, "threads": args.threads}
+                                if source is not ROOT:
+                                    row["commit"] = version
+                                print(row, flush=True)
+                                rounds[i].append(row)
+                        for i in rounds:
+                            row = median_run(rounds[i])
                             rows.append(row)
                             update_table([row], args.out.with_suffix(".csv"), KEY)
                 if args.pysph_python:

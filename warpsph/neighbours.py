@@ -163,7 +163,6 @@ class NeighbourPipeline:
             self._grow(int((n_body + n_wall) * GHOST_GROWTH))
         self.n_body_ghost = n_body
         self.n_ghost = n_body + n_wall
-        nb = self._nb
         if self.n_boundary:
             # eq. 27 of Adami et al. needs the fluid around each boundary particle (`nb`: with the grid)
             self.launch(self.boundary_pressure_kernel, self.n_ghost,
