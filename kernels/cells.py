@@ -55,6 +55,14 @@ def cell_of(cs: CellOrderedSet, x: wp.vec2):
 
 
 @wp.func
+def reach_rows(cs: CellOrderedSet, iy: int):
+    """[first, end) of the grid rows within a support radius of row iy. A pass over a point's
+    neighbours walks, for the fluid (ghosts = 0) and then the ghosts (ghosts = 1), each of these
+    rows' run (`row_run`)."""
+    return wp.max(iy - CELLS_PER_RADIUS, 0), wp.min(iy + CELLS_PER_RADIUS, cs.ny - 1) + 1
+
+
+@wp.func
 def row_run(cs: CellOrderedSet, ghosts: int, row: int, ix: int):
     """[first, end) positions of the fluid (ghosts = 0) or ghosts (ghosts = 1) in the cells of
     `row` within reach of column ix."""

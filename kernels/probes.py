@@ -4,7 +4,7 @@ import math
 
 import warp as wp
 
-from .cells import CELLS_PER_RADIUS, CellOrderedSet, cell_of, row_run
+from .cells import CellOrderedSet, cell_of, reach_rows, row_run
 from .neighbours import OWNER_FLUID, NeighbourSet, planar
 
 # Below this kernel coverage sum_b V_b W_ab a probe point is taken as dry (atmospheric, P = 0): a
@@ -30,8 +30,9 @@ def shepard_pressure_kernel(smoothing):
         coverage = float(0.0)
         weighted = float(0.0)
         ix, iy = cell_of(cs, xi)
+        row_first, row_end = reach_rows(cs, iy)
         for ghosts in range(2):
-            for row in range(wp.max(iy - CELLS_PER_RADIUS, 0), wp.min(iy + CELLS_PER_RADIUS, cs.ny - 1) + 1):
+            for row in range(row_first, row_end):
                 run_first, run_end = row_run(cs, ghosts, row, ix)
                 for b in range(run_first, run_end):
                     r_ab = xi - cs.x[b]

@@ -40,7 +40,7 @@ import functools
 import warp as wp
 
 from .bodies import BodyFaces
-from .cells import CELLS_PER_RADIUS, CellOrderedSet, cell_of, row_run
+from .cells import CellOrderedSet, cell_of, reach_rows, row_run
 from .eos import TaitEOS
 
 
@@ -88,8 +88,9 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         mu_abs_max = float(0.0)
         last_b = a  # the last position this particle writes in its rows
         ix, iy = cell_of(cs, xa)
+        row_first, row_end = reach_rows(cs, iy)
         for ghosts in range(2):  # the fluid's runs, then the ghosts'
-            for row in range(wp.max(iy - CELLS_PER_RADIUS, 0), wp.min(iy + CELLS_PER_RADIUS, cs.ny - 1) + 1):
+            for row in range(row_first, row_end):
                 run_first, run_end = row_run(cs, ghosts, row, ix)
                 if ghosts == 0:
                     run_first = wp.max(run_first, a + 1)  # a fluid pair once, by its lower position
