@@ -61,10 +61,11 @@ def cell_ordered_like(x, radius, cells_margin=1, device="cpu"):
     return cell_ordered_set(tuple(dims), size, lo, len(x), device)
 
 
-def in_cell_order(nb, x, radius, eos=None, cells_margin=1, device="cpu"):
-    """The all-fluid set `nb` of the points x in cell order (kernels/cells.py), as the solver's
-    pair loops read it, with P/rho^2 and sound speed of the Tait `eos` (default: water, c0 = 20
-    m/s); `cells_margin` as in cell_ordered_like."""
+def in_cell_order(nb, x, radius, eos=None, cells_margin=1, n_fluid=None, device="cpu"):
+    """The set `nb` of the points x in cell order (kernels/cells.py), as the solver's pair loops
+    read it, with P/rho^2 and sound speed of the Tait `eos` (default: water, c0 = 20 m/s); its
+    first `n_fluid` particles are the fluid (default: all); `cells_margin` as in
+    cell_ordered_like."""
     from warpsph.initial import tait_b
     from warpsph.kernels.eos import TaitEOS
     from warpsph.neighbours import order_by_cell
@@ -74,5 +75,5 @@ def in_cell_order(nb, x, radius, eos=None, cells_margin=1, device="cpu"):
         eos.rho0, eos.gamma, eos.c0, eos.b = 1000.0, 7.0, 20.0, tait_b(1000.0, 20.0, 7.0)
     n = len(x)
     cs = cell_ordered_like(x, radius, cells_margin, device)
-    order_by_cell(nb, n, n, eos, cs, wp.zeros(n, dtype=int, device=device))
+    order_by_cell(nb, n, n if n_fluid is None else n_fluid, eos, cs, wp.zeros(n, dtype=int, device=device))
     return cs

@@ -4,14 +4,14 @@ import warp as wp
 
 from warpsph.kernels.cells import CELLS_PER_RADIUS
 from warpsph.kernels.neighbours import OWNER_WALL
-from sph_fixtures import neighbour_set
+from sph_fixtures import in_cell_order, neighbour_set
 
 
 def test_cell_order_is_a_stable_sort_by_cell_with_the_fluid_first():
     """index is a permutation of the set; the fluid takes positions [0, n_fluid) and the ghosts
     the rest; within each part the cells (row-major, clamped to the grid) do not decrease, a
     cell's particles keep their order, and start[k] is the first position of bucket k. The
-    grid is made smaller than the points (they spill past every side) so that clamping is
+    grid is smaller than the points (they spill past every side) so that clamping is
     exercised. Catches an unstable or off-by-one scatter, start offsets left shifted by a
     bucket, ghosts mixed into the fluid's positions, and a copy that reads the wrong particle."""
     rng = np.random.default_rng(5)
@@ -24,14 +24,18 @@ def test_cell_order_is_a_stable_sort_by_cell_with_the_fluid_first():
     nb.owner = wp.array(owner, dtype=int)
     face = np.arange(len(x), dtype=np.int32)  # a label per particle, to follow each through the copy
     nb.face = wp.array(face, dtype=int)
-    cs = _order(nb, x, n, radius)  # the set's first n are fluid: they stay in front whatever their cells
+    # a grid three cells short of the points on every side; the set's first n are fluid
+    cs = in_cell_order(nb, x, radius, cells_margin=-3, n_fluid=n)
     index = cs.index.numpy()[:len(x)]
     assert sorted(index) == list(range(len(x)))
     assert np.all(index[:n] < n) and np.all(index[n:] >= n)
     size = radius / int(CELLS_PER_RADIUS)
     origin = cs.origin
-    ix = np.clip(np.floor((x[index, 0] - origin[0]) / size).astype(int), 0, cs.nx - 1)
-    iy = np.clip(np.floor((x[index, 1] - origin[1]) / size).astype(int), 0, cs.ny - 1)
+    raw = np.floor((x[index] - [origin[0], origin[1]]) / size).astype(int)
+    for axis, cells in ((0, cs.nx), (1, cs.ny)):  # points beyond the grid on both sides of each axis
+        assert (raw[:, axis] < 0).any() and (raw[:, axis] >= cells).any()
+    ix = np.clip(raw[:, 0], 0, cs.nx - 1)
+    iy = np.clip(raw[:, 1], 0, cs.ny - 1)
     cell = iy * cs.nx + ix
     n_cells = cs.nx * cs.ny
     key = cell + np.where(np.arange(len(x)) >= n, n_cells, 0)
@@ -47,17 +51,3 @@ def test_cell_order_is_a_stable_sort_by_cell_with_the_fluid_first():
     np.testing.assert_allclose(cs.p.numpy()[:len(x)], p[index], rtol=1e-6)
     np.testing.assert_allclose(cs.p_over_rho2.numpy()[:len(x)], p[index] / rho[index] ** 2, rtol=1e-5)
 
-
-def _order(nb, x, n_fluid, radius):
-    from warpsph.kernels.eos import TaitEOS
-    from warpsph.initial import tait_b
-    from warpsph.neighbours import cell_ordered_set, order_by_cell
-
-    size = radius / int(CELLS_PER_RADIUS)
-    eos = TaitEOS()
-    eos.rho0, eos.gamma, eos.c0, eos.b = 1000.0, 7.0, 20.0, tait_b(1000.0, 20.0, 7.0)
-    # a grid of 0.7 x 0.7 starting at (0.1, 0.1): the points in [0, 1]^2 spill past every side
-    dims = (int(np.ceil(0.7 / size)), int(np.ceil(0.7 / size)))
-    cs = cell_ordered_set(dims, size, (0.1, 0.1), len(x), "cpu")
-    order_by_cell(nb, len(x), n_fluid, eos, cs, wp.zeros(len(x), dtype=int))
-    return cs
