@@ -51,6 +51,15 @@ def shepard_pressure_kernel(smoothing):
 
 
 @wp.kernel
+def body_face_points(face_local: wp.array(dtype=wp.vec2), face_body: wp.array(dtype=int),
+                     body_pos: wp.array(dtype=wp.vec2), points: wp.array(dtype=wp.vec3)):
+    """The world position of each sample point on the bodies' faces (the bodies translate only)."""
+    i = wp.tid()
+    x = face_local[i] + body_pos[face_body[i]]
+    points[i] = wp.vec3(x[0], x[1], 0.0)
+
+
+@wp.kernel
 def wave_gauge_height(
     x: wp.array(dtype=wp.vec2),
     m: wp.array(dtype=float),

@@ -172,54 +172,70 @@ class BodyMonitor:
         self.face_index = np.array(self.face_index)
         self.face_s = np.array(self.face_s)
         n_points = len(self.face_local)
+        self._face_local = wp.array(self.face_local, dtype=wp.vec2, device=dev)
+        self._face_body = wp.array(self.face_body, dtype=int, device=dev)
         self._points = wp.zeros(n_points, dtype=wp.vec3, device=dev)
         self._pressure = wp.zeros(n_points, dtype=float, device=dev)
         self._coverage = wp.zeros(n_points, dtype=float, device=dev)
         self._shepard = probe_kernels.shepard_pressure_kernel(model.smoothing)
+        # what sample() applies to every sample, fixed by the geometry: the force of a unit face
+        # pressure at each point (-n ds), the pressure of a unit bin force (-n / bin width) and
+        # the sensors' weights of the bin pressures
+        self._face_force = -self.face_ds[:, None] * self.face_normal
+        self._bin_pressure = -self.bin_normal / self.bin_width[:, None]
+        self._sensor_weights = self._sensor_weight_matrix()
         self.last = None
 
     def wall_pressure(self, loads: dict) -> np.ndarray:
         """Pressure of every wall bin from the force the fluid exchanged with the ghosts there in
         the last evaluation: p = -F_bin . n / bin width. Its integral is the body force."""
         f = loads["wall_force"].numpy().astype(np.float64)
-        return -np.einsum("ij,ij->i", f, self.bin_normal) / self.bin_width
+        return np.sum(f * self._bin_pressure, axis=1)
 
-    def sensor_pressure(self, bins: np.ndarray) -> np.ndarray:
-        """A sensor on a face of 2 dx or more interpolates linearly between the bin centres of its
-        face; on a shorter face (a curve drawn as a polyline, whose steps are shorter than the
-        spacing of the boundary particles that load them) it reads the mean pressure over the
-        bins within dx of it along the outline."""
-        out = np.zeros(len(self.sensor_s))
+    def _sensor_weight_matrix(self) -> np.ndarray:
+        """W (sensors x bins) with sensor pressures = W @ bin pressures. A sensor on a face of
+        2 dx or more interpolates linearly between the bin centres of its face (held at the end
+        bins beyond them); on a shorter face (a curve drawn as a polyline, whose steps are shorter
+        than the spacing of the boundary particles that load them) it reads the mean pressure
+        over the bins within dx of it along the outline, weighted by bin width."""
+        weights = np.zeros((len(self.sensor_s), len(self.bin_s)))
         for i, (f, s) in enumerate(zip(self.sensor_face, self.sensor_s)):
             if self.face_length[f] >= 2.0 * self.model.dx:
                 a, n = self.bin_first[f], self.bin_counts[f]
-                out[i] = np.interp(s, self.bin_s[a:a + n], bins[a:a + n])
+                centres = self.bin_s[a:a + n]
+                k = int(np.clip(np.searchsorted(centres, s) - 1, 0, n - 2))
+                t = float(np.clip((s - centres[k]) / (centres[k + 1] - centres[k]), 0.0, 1.0))
+                weights[i, a + k] += 1.0 - t
+                weights[i, a + k + 1] += t
             else:
                 near = (self.bin_body == self.bin_body[self.bin_first[f]]) & \
                     (np.abs(self.bin_arc - self.sensor_arc[i]) <= self.model.dx)
-                out[i] = float(np.sum(bins[near] * self.bin_width[near]) / np.sum(self.bin_width[near]))
-        return out
+                weights[i, near] = self.bin_width[near] / np.sum(self.bin_width[near])
+        return weights
+
+    def sensor_pressure(self, bins: np.ndarray) -> np.ndarray:
+        """The sensors' pressures from the wall-bin pressures (`_sensor_weight_matrix`)."""
+        return self._sensor_weights @ bins
 
     def sample(self, solver, cell_ordered, state) -> np.ndarray:
         """Sensor pressures (wall pressure from the exchanged force); the body record of the same
         instant, with the Shepard-interpolated face pressure and its integral as the cross-check,
         is kept in self.last."""
         m = self.model
+        n_points = len(self.face_local)
+        self.launch(probe_kernels.body_face_points, n_points, [self._face_local, self._face_body, state.body.pos,
+                                                               self._points], key="faces")
+        self.launch(self._shepard, n_points, [cell_ordered, self._points, m.h, m.radius, self._pressure,
+                                              self._coverage], key="faces")
         pos = state.body.pos.numpy().astype(np.float64)
-        face_world = self.face_local + pos[self.face_body]
-        pts = np.zeros((len(face_world), 3), dtype=np.float32)
-        pts[:, :2] = face_world
-        self._points.assign(pts)
-        self.launch(self._shepard, len(face_world), [cell_ordered, self._points, m.h, m.radius, self._pressure,
-                                                     self._coverage], key="faces")
         face_p = self._pressure.numpy().astype(np.float64)
         # pressure integral F = -sum p n ds over the faces inside the domain (x >= 0 with a symmetry
         # plane, then doubled for y like the momentum-exchange force)
-        inside = face_world[:, 0] >= 0.0 if m.scene.tank.symmetric else np.ones(len(face_p), dtype=bool)
-        dF = -(face_p * self.face_ds)[:, None] * self.face_normal
-        dF[~inside] = 0.0
-        f_pressure = np.zeros((len(self.names), 2))
-        np.add.at(f_pressure, self.face_body, dF)
+        dF = face_p[:, None] * self._face_force
+        if m.scene.tank.symmetric:
+            dF[self.face_local[:, 0] + pos[self.face_body, 0] < 0.0] = 0.0
+        n_bodies = len(self.names)
+        f_pressure = np.stack([np.bincount(self.face_body, dF[:, k], minlength=n_bodies) for k in range(2)], axis=1)
         if m.scene.tank.symmetric:
             f_pressure[:, 0] = 0.0
             f_pressure[:, 1] *= m.force_factor[1]

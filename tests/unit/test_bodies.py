@@ -330,3 +330,34 @@ def test_a_particle_in_the_arch_of_a_concave_body_is_left_alone():
     assert x[0] == pytest.approx([0.71, 0.49 - 0.15 - 0.3 * dx], abs=1e-6)
     assert np.array_equal(x[1:], before[1:])
     assert sim.check_health()["body_reflections"] == 1
+
+
+@pytest.mark.parametrize("name", ["wedge15", "catamaran"])
+def test_sensors_read_the_wall_bins_they_sit_on(name):
+    """A sensor on a face of 2 dx or more interpolates linearly between the centres of its face's
+    bins (np.interp, held at the end bins); on the catamaran's bow, drawn as faces shorter than dx,
+    it is the width-weighted mean of the bins within dx along the outline. The face sample points
+    follow the body. Would catch a weight on the wrong bin or face, or points left in place."""
+    from warpsph.config import load_scene_file
+    from warpsph.scenes import scene_path
+
+    sim = Simulation(load_scene_file(scene_path(name), ["numerics.resolution=40"]))
+    mon, dx = sim.probes.bodies, sim.model.dx
+    bins = np.random.default_rng(7).normal(size=len(mon.bin_s)) * 1e3
+    expected, short = [], 0
+    for f, s, arc in zip(mon.sensor_face, mon.sensor_s, mon.sensor_arc):
+        a, n = mon.bin_first[f], mon.bin_counts[f]
+        if mon.face_length[f] >= 2.0 * dx:
+            expected.append(np.interp(s, mon.bin_s[a:a + n], bins[a:a + n]))
+        else:
+            short += 1
+            near = (mon.bin_body == mon.bin_body[a]) & (np.abs(mon.bin_arc - arc) <= dx)
+            expected.append(np.sum(bins[near] * mon.bin_width[near]) / np.sum(mon.bin_width[near]))
+    assert (short > 0) == (name == "catamaran")  # both branches are exercised
+    np.testing.assert_allclose(mon.sensor_pressure(bins), expected, rtol=1e-12, atol=1e-9)
+
+    st = sim.state
+    st.body.pos.assign(st.body.pos.numpy() + np.float32(0.125))
+    mon.sample(sim.solver, sim.solver.neighbours_of(st).cell_ordered, st)
+    world = mon.face_local + st.body.pos.numpy().astype(np.float64)[mon.face_body]
+    np.testing.assert_allclose(mon._points.numpy()[:, :2], world, atol=1e-6)
