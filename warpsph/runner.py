@@ -1,10 +1,12 @@
 """Runs a simulation to t_end: probe cadence, file flushes, progress, clean stops."""
 from __future__ import annotations
 
+import collections
 import json
 import signal
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,7 +17,7 @@ from .initial import tait_b, tait_pressure_np
 from .io.csv import ProbeCsv
 from .io.hdf5 import RunFile
 from .io.outdir import remove_run_files
-from .simulation import BlowUpError, Simulation, load_checkpoint, save_checkpoint
+from .simulation import BlowUpError, Simulation, checkpoint_contents, load_checkpoint, write_checkpoint
 
 
 class RunStopped(RuntimeError):
@@ -95,11 +97,49 @@ def prepare_out_dir(out_dir: Path, overwrite: bool) -> Path:
     return out_dir
 
 
-class FrameWriter:
-    """Particle frames at run.frame_rate: HDF5 always, USD (run.usdc) unless switched off."""
+class BackgroundWriter:
+    """The run's files written by a thread of their own, in the order they were handed over,
+    while the run steps on: what a frame, a flush or a checkpoint writes is copied out of the
+    simulation at once and written from the copy. The writing (compression, USD authoring, the
+    rewrite of run.h5) took 5-6 % of a wedge15 run on the main thread; here it runs on a core
+    the serial parts of a step leave idle (h5py releases the GIL while it writes). Each file is
+    still replaced atomically, so a killed run leaves the files of the last completed writes.
+    An error of a write is raised by the next submit() or by wait(), so a failed write stops the
+    run as it always did; the writes handed over after it are still made."""
 
-    def __init__(self, sim, out_dir: Path, h5: RunFile, usd: bool):
-        self.sim, self.h5 = sim, h5
+    MAX_PENDING = 4  # a slow disk holds the run back rather than piling up frames in memory
+
+    def __init__(self):
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="warpsph-writer")
+        self._pending = collections.deque()
+
+    def submit(self, write, *args) -> None:
+        while self._pending and (self._pending[0].done() or len(self._pending) >= self.MAX_PENDING):
+            self._pending.popleft().result()
+        self._pending.append(self._pool.submit(write, *args))
+
+    def wait(self) -> None:
+        """Until everything handed over is written; raises the first error among those writes."""
+        error = None
+        while self._pending:
+            failed = self._pending.popleft().exception()
+            error = error or failed
+        if error is not None:
+            raise error
+
+    def close(self) -> None:
+        try:
+            self.wait()
+        finally:
+            self._pool.shutdown()
+
+
+class FrameWriter:
+    """Particle frames at run.frame_rate: HDF5 always, USD (run.usdc) unless switched off; the
+    files are written by the run's BackgroundWriter."""
+
+    def __init__(self, sim, out_dir: Path, h5: RunFile, usd: bool, writer: BackgroundWriter):
+        self.sim, self.h5, self.writer = sim, h5, writer
         scene = sim.scene
         self.frame_dt = 1.0 / scene.run.frame_rate
         self.next_time = 0.0
@@ -152,18 +192,24 @@ class FrameWriter:
         return t >= self.next_time - 1e-12
 
     def write(self) -> None:
-        st, f = self.sim.state, self.sim.scene.fluid
+        """Frame k of the current state: copied now, written in the background."""
+        st = self.sim.state
         x, v, rho = st.x.numpy().copy(), st.v.numpy().copy(), st.rho.numpy().copy()
-        p = tait_pressure_np(rho, f.density, self.b, f.gamma)
         body_position = st.body.pos.numpy().copy() if st.body is not None else None
-        self.h5.add_frame(self.k, st.time, x, v, p, rho, body_position)
-        if self.usd is not None:
-            self.usd.write_frame(self.k, st.time, x, v, p, rho, bodies=self._body_poses(body_position))
-            self.usd.save()
+        self.writer.submit(self._write_files, self.k, st.time, x, v, rho, body_position)
         self.k += 1
         self.next_time = self.k * self.frame_dt
 
+    def _write_files(self, k: int, time: float, x, v, rho, body_position) -> None:
+        f = self.sim.scene.fluid
+        p = tait_pressure_np(rho, f.density, self.b, f.gamma)
+        self.h5.add_frame(k, time, x, v, p, rho, body_position)
+        if self.usd is not None:
+            self.usd.write_frame(k, time, x, v, p, rho, bodies=self._body_poses(body_position))
+            self.usd.save()
+
     def close(self) -> None:
+        """After the writer has written every frame."""
         if self.usd is not None:
             self.usd.close()
 
@@ -202,8 +248,10 @@ class _Outputs:
     """The files of a run and their cadence: probe samples (flushed every output interval), frames
     (HDF5 and USD) and checkpoints (every run.checkpoint_every frames)."""
 
-    def __init__(self, sim, out_dir: Path, h5: RunFile, csv: ProbeCsv, frames, n_samples: int = 0):
+    def __init__(self, sim, out_dir: Path, h5: RunFile, csv: ProbeCsv, frames, writer: BackgroundWriter,
+                 n_samples: int = 0):
         self.sim, self.out_dir, self.h5, self.csv, self.frames = sim, out_dir, h5, csv, frames
+        self.writer = writer
         self.monitor = sim.probes.bodies
         self.times, self.values, self.body_records = [], [], []
         self.n_samples = n_samples
@@ -217,6 +265,7 @@ class _Outputs:
             self.body_records.append(self.monitor.last)
 
     def flush(self, **attrs) -> None:
+        """Hands run.h5 with the samples so far to the writer (probes.csv is appended at once)."""
         self.h5.append_probes(self.times, self.values)
         if self.monitor is not None:
             self.h5.append_bodies(self.times, self.body_records)
@@ -226,7 +275,7 @@ class _Outputs:
         self.times.clear()
         self.values.clear()
         self.h5.set_attrs(**attrs)
-        self.h5.flush()
+        self.writer.submit(self.h5.write, self.h5.snapshot())
 
     def frame(self, extra: dict, **attrs) -> None:
         """Write a frame if one is due; every checkpoint_every frames also a checkpoint, after a
@@ -236,8 +285,8 @@ class _Outputs:
         self.frames.write()
         if self.checkpoint_every and self.frames.k % self.checkpoint_every == 0:
             self.flush(**attrs)
-            save_checkpoint(self.sim, self.out_dir / "checkpoint.h5",
-                            {**extra, "n_samples": self.n_samples, "n_frames": self.frames.k})
+            contents = checkpoint_contents(self.sim, {**extra, "n_samples": self.n_samples, "n_frames": self.frames.k})
+            self.writer.submit(write_checkpoint, self.out_dir / "checkpoint.h5", contents)
 
 
 def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool = True,
@@ -251,8 +300,9 @@ def run(scene: Scene, out_dir: str | Path, device: str = "cpu", progress: bool =
         h5.add_bodies(sim.probes.bodies)
     csv = ProbeCsv(out_dir / "probes.csv", names)
     (out_dir / "scene.json").write_text(json.dumps(scene.to_dict(), indent=2))
-    frames = FrameWriter(sim, out_dir, h5, usd) if scene.run.frame_rate > 0 else None
-    outputs = _Outputs(sim, out_dir, h5, csv, frames)
+    writer = BackgroundWriter()
+    frames = FrameWriter(sim, out_dir, h5, usd, writer) if scene.run.frame_rate > 0 else None
+    outputs = _Outputs(sim, out_dir, h5, csv, frames, writer)
     outputs.sample()
     if frames is not None:
         frames.write()
@@ -277,14 +327,15 @@ def resume(out_dir: str | Path, device: str = "cpu", progress: bool = True) -> R
     if sim.probes.bodies is not None:
         h5.restore_body_masks(sim.probes.bodies)
     csv = ProbeCsv.reopen(out_dir / "probes.csv", extra["n_samples"])
+    writer = BackgroundWriter()
     frames = None
     if scene.run.frame_rate > 0:
-        frames = FrameWriter(sim, out_dir, h5, usd=False)
+        frames = FrameWriter(sim, out_dir, h5, usd=False, writer=writer)
         frames.k = extra["n_frames"]
         frames.next_time = frames.k * frames.frame_dt
         if (out_dir / "run.usdc").exists():
             frames.resume_usd(frames.k)
-    outputs = _Outputs(sim, out_dir, h5, csv, frames, n_samples=extra["n_samples"])
+    outputs = _Outputs(sim, out_dir, h5, csv, frames, writer, n_samples=extra["n_samples"])
     return _loop(sim, outputs, progress, compile_time, next_flush=extra["next_flush"],
                  wall_before=extra["wall_time_s"], outside=extra["outside"])
 
@@ -341,6 +392,11 @@ def _loop(sim, outputs: _Outputs, progress: bool, compile_time: float, next_flus
             outputs.flush(**attrs())
         except OSError:
             pass
+        try:
+            outputs.writer.close()  # everything handed over is written before run.h5 is closed here
+        except OSError as exc:  # a write that failed after the loop last heard from the writer
+            if status == "completed":
+                status, message = "failed", f"writing the output failed: {exc}"
         if outputs.frames is not None:
             outputs.frames.close()
         reflections = sim.solver.reflection_counts()

@@ -86,32 +86,42 @@ def save_checkpoint(sim: Simulation, path, extra: dict) -> None:
     """Everything needed to continue exactly: particle arrays, body state, clock, step count,
     dt history, integrator bookkeeping, counters; written to a temporary file and renamed, so a
     crash while writing leaves the previous checkpoint intact."""
+    write_checkpoint(path, checkpoint_contents(sim, extra))
+
+
+def checkpoint_contents(sim: Simulation, extra: dict) -> dict:
+    """What save_checkpoint writes, copied out of the simulation now (`write_checkpoint` may then
+    write it while the run steps on)."""
     import json
+
+    st = sim.state
+    arrays = {name: getattr(st, name).numpy().copy() for name in CHECKPOINT_ARRAYS if getattr(st, name) is not None}
+    if st.body is not None:
+        arrays["body_pos"] = st.body.pos.numpy().copy()
+        arrays["body_vel"] = st.body.vel.numpy().copy()
+        # boundary particles extrapolate their pressure with the last evaluation's acceleration
+        arrays["body_accel"] = sim.solver.body_accel.numpy().copy()
+    for name in REFLECTION_COUNTERS:
+        arrays[name] = getattr(sim.solver, name).numpy().copy()
+    for name, arr in sim.integrator.rate_arrays().items():
+        arrays[name] = arr.numpy().copy()
+    attrs = dict(time=st.time, step=st.step, dt_prev=st.dt_prev, history=json.dumps(st.history),
+                 evaluations=sim.evaluations, extra=json.dumps(extra))
+    return {"arrays": arrays, "attrs": attrs}
+
+
+def write_checkpoint(path, contents: dict) -> None:
     from pathlib import Path
 
     import h5py
 
     from .io.hdf5 import replace_atomically
 
-    st = sim.state
-
     def write(tmp):
         with h5py.File(tmp, "w") as f:
-            for name in CHECKPOINT_ARRAYS:
-                arr = getattr(st, name)
-                if arr is not None:
-                    f[name] = arr.numpy()
-            if st.body is not None:
-                f["body_pos"] = st.body.pos.numpy()
-                f["body_vel"] = st.body.vel.numpy()
-                # boundary particles extrapolate their pressure with the last evaluation's acceleration
-                f["body_accel"] = sim.solver.body_accel.numpy()
-            for name in REFLECTION_COUNTERS:
-                f[name] = getattr(sim.solver, name).numpy()
-            for name, arr in sim.integrator.rate_arrays().items():
-                f[name] = arr.numpy()
-            f.attrs.update(time=st.time, step=st.step, dt_prev=st.dt_prev, history=json.dumps(st.history),
-                           evaluations=sim.evaluations, extra=json.dumps(extra))
+            for name, data in contents["arrays"].items():
+                f[name] = data
+            f.attrs.update(contents["attrs"])
 
     replace_atomically(Path(path), write)
 

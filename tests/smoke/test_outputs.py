@@ -143,3 +143,31 @@ def test_a_collapsing_time_step_stops_the_run_and_keeps_its_files(tmp_path, monk
     with h5py.File(out / "run.h5", "r") as f:
         assert f.attrs["status"] == "failed"
         assert f["probes/time"].size > 0 and np.all(np.isfinite(f["probes/time"][()]))
+
+
+def test_a_frame_that_cannot_be_written_stops_the_run_and_keeps_its_files(tmp_path, monkeypatch):
+    """Frames are written by a thread of their own while the run steps on; a full disk there
+    must still stop the run with the write's error, keep every probe sample in run.h5 and link
+    only the frames that were written."""
+    from warpsph.io.hdf5 import RunFile
+
+    original = RunFile.add_frame
+
+    def add_frame(self, k, *args, **kwargs):
+        if k == 3:
+            raise OSError(28, "No space left on device")
+        return original(self, k, *args, **kwargs)
+
+    monkeypatch.setattr(RunFile, "add_frame", add_frame)
+    scene = load_scene_file(scene_path("tank"), ["numerics.resolution=10", "run.t_end=1.0", "run.frame_rate=20"])
+    out = tmp_path / "full"
+    with pytest.raises(runner.RunStopped, match=r"writing the output failed: .*No space left.*run\.h5") as stop:
+        runner.run(scene, out, progress=False)
+    assert stop.value.result.status == "failed"
+    with h5py.File(out / "run.h5", "r") as f:
+        assert f.attrs["status"] == "failed"
+        assert sorted(f["frames"]) == ["000000", "000001", "000002"]
+        t = f["probes/time"][()]
+        # frame 3 was due at 0.15 s; the run stopped at the next frame (0.2 s) or flush after it
+        assert t.size == f.attrs["steps"] // scene.run.probe_every + 1 and 0.15 < t[-1] < 0.3
+    assert len((out / "probes.csv").read_text().splitlines()) - 1 == t.size

@@ -163,8 +163,8 @@ KILLED_MID_FLUSH = textwrap.dedent("""
     h5.append_probes([0.2], [[5.0, 6.0]])
     write = h5._write
 
-    def write_then_die(tmp):
-        write(tmp)
+    def write_then_die(tmp, *contents):
+        write(tmp, *contents)
         with open(tmp, "r+b") as handle:  # the new file half on disk, as a kill mid-write leaves it
             handle.truncate(os.path.getsize(tmp) // 2)
         os.kill(os.getpid(), signal.SIGKILL)

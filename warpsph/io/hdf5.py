@@ -46,11 +46,22 @@ class _Series:
     def append(self, values) -> None:
         self.chunks.append(np.asarray(values, dtype=self.dtype).reshape(-1, *self.width))
 
-    def write(self, group, name: str) -> None:
+    def snapshot(self) -> "_Written":
+        """The whole series as it stands, for write(): later appends do not change it."""
         data = np.concatenate(self.chunks) if self.chunks else np.zeros((0, *self.width), self.dtype)
         self.chunks = [data]
-        options = dict(compression="gzip", shuffle=True) if self.compress and data.size else {}
-        ds = group.create_dataset(name, data=data, **options)
+        return _Written(data, self.units, self.compress)
+
+
+class _Written:
+    """A series' data at one flush, written from there (possibly on another thread)."""
+
+    def __init__(self, data: np.ndarray, units: str, compress: bool):
+        self.data, self.units, self.compress = data, units, compress
+
+    def write(self, group, name: str) -> None:
+        options = dict(compression="gzip", shuffle=True) if self.compress and self.data.size else {}
+        ds = group.create_dataset(name, data=self.data, **options)
         ds.attrs["units"] = self.units
 
 
@@ -192,26 +203,39 @@ class RunFile:
         self.attrs.update(attrs)
 
     def flush(self) -> None:
-        replace_atomically(self.path, self._write)
+        self.write(self.snapshot())
 
-    def _write(self, tmp: Path) -> None:
+    def snapshot(self) -> dict:
+        """What a flush writes, as it stands now (the frames excepted: see write)."""
+        return {"attrs": dict(self.attrs),
+                "probes": {name: series.snapshot() for name, series in self.probes.items()},
+                "bodies": {name: {key: series.snapshot() for key, series in self.bodies[name].items()}
+                           for name in self.body_names}}
+
+    def write(self, snapshot: dict) -> None:
+        """run.h5 anew from a snapshot, linking the frames written by then: a flush handed to the
+        thread that writes the frames (runner.BackgroundWriter) links every frame handed over
+        before it."""
+        replace_atomically(self.path, lambda tmp: self._write(tmp, snapshot, list(self.frames)))
+
+    def _write(self, tmp: Path, snapshot: dict, frame_keys: list) -> None:
         with h5py.File(tmp, "w") as f:
-            f.attrs.update(self.attrs)
+            f.attrs.update(snapshot["attrs"])
             g = f.create_group("probes")
-            for name, series in self.probes.items():
+            for name, series in snapshot["probes"].items():
                 series.write(g, name)
-            for name in self.body_names:
+            for name, body in snapshot["bodies"].items():
                 g = f.require_group("body").create_group(name)
-                for key, series in self.bodies[name].items():
+                for key, series in body.items():
                     series.write(g, key)
                 for key, data in self.body_static[name]["data"].items():
                     g[key] = data
                 g.attrs.update(self.body_static[name]["attrs"])
-            if self.frames:
+            if frame_keys:
                 frames = f.create_group("frames")
-                for key in self.frames:
+                for key in frame_keys:
                     frames[key] = h5py.ExternalLink(f"{FRAMES_DIR}/{key}.h5", "/")
-                frames.attrs["count"] = len(self.frames)
+                frames.attrs["count"] = len(frame_keys)
 
     def close(self) -> None:
         self.flush()
