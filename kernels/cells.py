@@ -106,10 +106,11 @@ def counting_sort(keys: wp.array(dtype=int), count: int, cs: CellOrderedSet):
 
 
 @wp.kernel
-def copy_in_cell_order(nb: NeighbourSet, eos: TaitEOS, cs: CellOrderedSet):
+def copy_in_cell_order(nb: NeighbourSet, eos: TaitEOS, cs: CellOrderedSet, first: int):
     """The set in cell order, with each particle's P/rho^2 and sound speed (every particle's
-    (rho, P) is Tait-consistent: the fluid's P comes from its rho, a ghost's rho from its P)."""
-    j = wp.tid()
+    (rho, P) is Tait-consistent: the fluid's P comes from its rho, a ghost's rho from its P).
+    Launches may cover the positions from `first` on (one per CPU thread)."""
+    j = wp.tid() + first
     i = cs.index[j]
     cs.x[j] = planar(nb.x[i])
     cs.v[j] = nb.v[i]

@@ -47,6 +47,11 @@ def emit_ghost(
 
 
 @wp.func
+def inside_box(x: wp.vec2, lo: wp.vec2, hi: wp.vec2) -> bool:
+    return x[0] > lo[0] and x[0] < hi[0] and x[1] > lo[1] and x[1] < hi[1]
+
+
+@wp.func
 def reflect_velocity(u: wp.vec2, u_wall: wp.vec2, n: wp.vec2) -> wp.vec2:
     return u - 2.0 * wp.dot(u - u_wall, n) * n
 
@@ -91,6 +96,8 @@ def wall_ghost_kernel(hydrostatic: bool):
         plane_normal: wp.array(dtype=wp.vec2),
         corner_first: wp.array(dtype=int),
         corner_second: wp.array(dtype=int),
+        interior_lo: wp.vec2,
+        interior_hi: wp.vec2,
         radius: float,
         eos: TaitEOS,
         gravity: wp.vec2,
@@ -99,6 +106,8 @@ def wall_ghost_kernel(hydrostatic: bool):
     ):
         a = wp.tid()
         xa = planar(nb.x[a])
+        if inside_box(xa, interior_lo, interior_hi):
+            return  # farther than a radius from every wall (most sources): four comparisons, not the walls' tests
         zero = wp.vec2(0.0, 0.0)
         for k in range(plane_point.shape[0]):
             n = plane_normal[k]
@@ -127,13 +136,18 @@ def reflect_through_walls(
     v: wp.array(dtype=wp.vec2),
     plane_point: wp.array(dtype=wp.vec2),
     plane_normal: wp.array(dtype=wp.vec2),
+    interior_lo: wp.vec2,
+    interior_hi: wp.vec2,
     reflections: wp.array(dtype=int),
 ):
     """Impermeability safeguard: a particle found behind a wall (a free-surface tip whose negative
     pressure pulled it onto its own ghost) is mirrored back with its normal velocity reversed.
-    Every such event is counted and reported, so a run shows how often the ghosts alone failed."""
+    Every such event is counted and reported, so a run shows how often the ghosts alone failed.
+    A particle in the interior box (Walls) is in front of every wall."""
     i = wp.tid()
     xi = x[i]
+    if inside_box(xi, interior_lo, interior_hi):
+        return
     for k in range(plane_point.shape[0]):
         n = plane_normal[k]
         d = wp.dot(xi - plane_point[k], n)

@@ -10,9 +10,10 @@ the other structs are built once).
 """
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
+import _thread
+import threading
+import weakref
 
-import numpy as np
 import warp as wp
 
 
@@ -57,31 +58,77 @@ class LaunchCache:
         return entry.cmd
 
 
+def run_slices(launch: LaunchCache, team, kernel, ranges: list, inputs: list, slot: bool = False) -> None:
+    """One launch of `kernel` per (first, count) range of particles, by the thread team (in turn
+    without one). Its last arguments are the range's first position, after the range's index
+    where `slot` (the row of its partial sums)."""
+    commands = [launch.prepare(kernel, count, [*inputs, i, first] if slot else [*inputs, first], key=("slice", i))
+                for i, (first, count) in enumerate(ranges) if count > 0]
+    if team is None:
+        for command in commands:
+            command.launch()
+    else:
+        team.run(commands)
+
+
 def slices(n: int, parts: int) -> list:
     """(first, count) of `parts` contiguous ranges covering [0, n)."""
     parts = max(1, min(parts, n))
-    edges = np.linspace(0, n, parts + 1).astype(int)
-    return [(int(a), int(b - a)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    edges = [n * k // parts for k in range(parts + 1)]
+    return [(a, b - a) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
 class ThreadTeam:
-    """The calling thread and `threads - 1` pool threads, which run recorded launches together:
-    each takes the next launch until none is left. One hand-off per helper thread rather than
-    per launch, and the caller works instead of waiting (measured: about 8 % of a wedge15 step
-    against a pool of `threads` that the caller waits for)."""
+    """The calling thread and `threads - 1` helper threads, which run recorded launches together:
+    each takes the next launch until none is left. A helper waits on a raw lock of its own, so a
+    hand-off is two lock releases (measured: 50 against 90 microseconds for a ThreadPoolExecutor's
+    futures, for a pass that takes 10 on one thread), and the caller works instead of waiting."""
 
     def __init__(self, threads: int):
-        self.helpers = threads - 1
-        self.pool = ThreadPoolExecutor(self.helpers)
+        self.threads = threads
+        self._helpers = []
+        for _ in range(threads - 1):
+            start, done = _thread.allocate_lock(), _thread.allocate_lock()
+            start.acquire()
+            done.acquire()
+            job = [None, None]  # the run's launches (an iterator; None: stop) and a helper's error
+            threading.Thread(target=_help, args=(start, done, job), daemon=True, name="warpsph-team").start()
+            self._helpers.append((start, done, job))
+        # the helpers hold no reference to the team: they stop when it is collected
+        weakref.finalize(self, _stop, self._helpers)
 
     def run(self, commands: list) -> None:
         remaining = iter(commands)  # next() on a list iterator is atomic under the GIL
-
-        def work():
+        for start, _done, job in self._helpers:
+            job[0] = remaining
+            start.release()
+        try:
             for command in remaining:
                 command.launch()
+        finally:
+            for _start, done, _job in self._helpers:
+                done.acquire()
+        for _start, _done, job in self._helpers:
+            if job[1] is not None:
+                error, job[1] = job[1], None
+                raise error
 
-        helpers = [self.pool.submit(work) for _ in range(self.helpers)]
-        work()
-        for helper in helpers:
-            helper.result()
+
+def _help(start, done, job) -> None:
+    while True:
+        start.acquire()
+        if job[0] is None:
+            return
+        try:
+            for command in job[0]:
+                command.launch()
+        except BaseException as error:  # handed to the caller, which re-raises it
+            job[1] = error
+        finally:
+            done.release()
+
+
+def _stop(helpers) -> None:
+    for start, _done, job in helpers:
+        job[0] = None
+        start.release()

@@ -23,7 +23,7 @@ from .bodies import BodyState
 from .kernels import bodies as body_kernels
 from .kernels import boundary, cells, gather, ghosts
 from .kernels.neighbours import OWNER_FLUID, NeighbourSet
-from .launches import LaunchCache
+from .launches import LaunchCache, run_slices, slices
 
 GHOST_GROWTH = 1.5
 
@@ -31,31 +31,58 @@ GHOST_GROWTH = 1.5
 @dataclass
 class Walls:
     """The static walls on the device: lines (point, inward normal), the corners where two of
-    them meet (double mirrors), and which walls hold the fluid (no-slip laminar viscosity)."""
+    them meet (double mirrors), and which walls hold the fluid (no-slip laminar viscosity).
+    `interior_lo`, `interior_hi`: a box whose points are farther than a support radius from
+    every wall (kernels/ghosts.py: they neither emit a ghost nor need a safeguard)."""
     point: wp.array
     normal: wp.array
     corner_first: wp.array
     corner_second: wp.array
     no_slip: wp.array
+    interior_lo: wp.vec2
+    interior_hi: wp.vec2
 
     @classmethod
     def of(cls, model) -> "Walls":
         dev = model.device
+        lo, hi = interior_box(model.plane_point, model.plane_normal, model.radius)
         return cls(point=wp.array(model.plane_point, dtype=wp.vec2, device=dev),
                    normal=wp.array(model.plane_normal, dtype=wp.vec2, device=dev),
                    corner_first=wp.array(model.corners[:, 0].copy(), dtype=int, device=dev),
                    corner_second=wp.array(model.corners[:, 1].copy(), dtype=int, device=dev),
-                   no_slip=wp.array(model.plane_no_slip, dtype=int, device=dev))
+                   no_slip=wp.array(model.plane_no_slip, dtype=int, device=dev),
+                   interior_lo=wp.vec2(*lo), interior_hi=wp.vec2(*hi))
 
     def __len__(self) -> int:
         return self.point.shape[0]
 
 
+def interior_box(points, normals, radius: float) -> tuple:
+    """(lo, hi) of the box of points farther than `radius` from every wall line (point, inward
+    normal), for walls along the axes; any other wall leaves it empty (lo > hi: no point inside).
+    It is shrunk by a relative 1e-5 so that no float32 rounding of the walls' own distance test,
+    d = (x - p) . n < radius, can disagree with it."""
+    big = 1.0e30
+    lo, hi = np.full(2, -big), np.full(2, big)
+    for p, n in zip(np.asarray(points, dtype=np.float64).reshape(-1, 2), np.asarray(normals, dtype=np.float64).reshape(-1, 2)):
+        axis = int(np.argmax(np.abs(n)))
+        if abs(n[1 - axis]) > 0.0:
+            return (big, big), (-big, -big)
+        margin = radius + 1.0e-5 * (abs(p[axis]) + radius)
+        if n[axis] > 0.0:
+            lo[axis] = max(lo[axis], p[axis] + margin)
+        else:
+            hi[axis] = min(hi[axis], p[axis] - margin)
+    return tuple(lo), tuple(hi)
+
+
 class NeighbourPipeline:
-    def __init__(self, model, walls: Walls, body_faces, body_accel: wp.array | None = None):
+    def __init__(self, model, walls: Walls, body_faces, body_accel: wp.array | None = None, team=None):
         """`body_accel`: the bodies' accelerations of the last evaluation (boundary particles
-        extrapolate their pressure with it)."""
+        extrapolate their pressure with it). `team`: a ThreadTeam that shares the copy of the set
+        in cell order (one slice per thread)."""
         self.model = model
+        self.team = team
         self.walls = walls
         self.body_faces = body_faces
         self.n_fluid = model.n_fluid
@@ -171,7 +198,7 @@ class NeighbourPipeline:
 
     def _order_by_cell(self) -> None:
         order_by_cell(self._nb, self.total, self.n_fluid, self.model.eos, self._cell_ordered, self.cell_keys,
-                      self.launch)
+                      self.launch, self.team)
 
     def reuse_once(self) -> None:
         """The arrays of the last build have not changed since (a probe sample just built the set
@@ -203,8 +230,8 @@ class NeighbourPipeline:
         sources = self.n_fluid + n_body
         self.ghost_counter.zero_()
         self.launch(self.wall_ghost_kernel, sources,
-                    [self._nb, sources, w.point, w.normal, w.corner_first, w.corner_second, m.radius, m.eos,
-                     m.gravity, self.ghost_counter, room])
+                    [self._nb, sources, w.point, w.normal, w.corner_first, w.corner_second, w.interior_lo,
+                     w.interior_hi, m.radius, m.eos, m.gravity, self.ghost_counter, room])
         return int(self.ghost_counter.numpy()[0])
 
     def _grow(self, ghost_capacity: int) -> None:
@@ -231,14 +258,13 @@ def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, devic
 
 
 def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, eos, cs: cells.CellOrderedSet, keys: wp.array,
-                  launch=None) -> None:
+                  launch: LaunchCache | None = None, team=None) -> None:
     """Copy the first `count` particles of nb (the fluid [0, n_fluid), then ghosts) into cs in
     cell order, with their P/rho^2 and sound speed of the Tait `eos`. `keys`: scratch of `count`
-    ints; `launch`: a LaunchCache (default: wp.launch).
-    One thread: on the pool, these short passes lost more to waking the threads than they gained."""
-    if launch is None:
-        def launch(kernel, dim, inputs):
-            wp.launch(kernel, dim=dim, inputs=inputs, device=keys.device)
+    ints; `launch`: a LaunchCache; `team`: a ThreadTeam that shares the copy (the keys and the sort
+    take too little time to gain from a hand-off)."""
+    launch = launch if launch is not None else LaunchCache(keys.device)
     launch(cells.cell_keys, count, [nb, cs, n_fluid, keys])
     launch(cells.counting_sort, 1, [keys, count, cs])
-    launch(cells.copy_in_cell_order, count, [nb, eos, cs])
+    run_slices(launch, team, cells.copy_in_cell_order, slices(count, team.threads if team is not None else 1),
+               [nb, eos, cs])

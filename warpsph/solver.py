@@ -14,7 +14,7 @@ from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
 from .kernels import ghosts, mls, rates, reduce, shifting, viscosity
 from .kernels.neighbours import NeighbourSet
-from .launches import LaunchCache, ThreadTeam, slices
+from .launches import LaunchCache, ThreadTeam, run_slices, slices
 from .model import Model
 from .neighbours import NeighbourPipeline, Walls
 
@@ -73,7 +73,7 @@ class Solver:
         self.slices = slices(n, max(SUM_SLICES, threads) if is_cpu else 1)
         self.team = ThreadTeam(threads) if threads > 1 else None
         self.neighbours = NeighbourPipeline(model, self.walls, self.body_faces,
-                                            self.body_accel if self.has_bodies else None)
+                                            self.body_accel if self.has_bodies else None, self.team)
 
         self.drho_dt = wp.zeros(n, dtype=float, device=dev)
         self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)
@@ -131,6 +131,7 @@ class Solver:
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
         self._launch_sliced(self.rates_kernel, inputs, slot=True)
         self.launch(rates.running_max, 1, [self.written_end])
+        # one thread: split over two, this pass (bound by memory traffic) was not faster
         self.dt_min.fill_(1.0e30)
         self.launch(rates.sum_rate_rows, self.n_fluid,
                     [self.drho_rows, self.acc_rows, self.mu_rows, self.row_first, self.written_end,
@@ -151,18 +152,8 @@ class Solver:
         """One launch per slice of the fluid, by the thread team; a kernel with `slot` also gets
         the slice's index, the row of its partial sums (a kernel without writes only its own
         particles, so on one thread it runs as one launch)."""
-        def args(index: int, first: int) -> list:
-            return [*inputs, index, first] if slot else [*inputs, first]
-
-        launch = self.launch
-        if self.team is None:
-            if slot:
-                for i, (first, count) in enumerate(self.slices):
-                    launch(kernel, count, args(i, first), key=i)
-            else:
-                launch(kernel, self.n_fluid, args(0, 0))
-            return
-        self.team.run([launch.prepare(kernel, count, args(i, first), key=i) for i, (first, count) in enumerate(self.slices)])
+        ranges = self.slices if slot or self.team is not None else [(0, self.n_fluid)]
+        run_slices(self.launch, self.team, kernel, ranges, inputs, slot)
 
     def time_step(self) -> float:
         """Adaptive dt from the last evaluation (CFL x min of its force and acoustic limits, taken
@@ -198,7 +189,8 @@ class Solver:
         (counted in wall_reflections and body_reflections)."""
         if self.has_walls:
             self.launch(ghosts.reflect_through_walls, self.n_fluid,
-                        [x, v, self.walls.point, self.walls.normal, self.wall_reflections])
+                        [x, v, self.walls.point, self.walls.normal, self.walls.interior_lo, self.walls.interior_hi,
+                         self.wall_reflections])
         if self.has_bodies:
             self.body_impulse.zero_()
             self.launch(body_kernels.reflect_out_of_bodies, self.n_fluid,

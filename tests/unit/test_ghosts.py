@@ -70,3 +70,45 @@ def test_hydrostatic_ghosts_continue_the_pressure_through_the_floor():
     np.testing.assert_allclose(pg[below], 1000.0 * g * (H - xg[below, 1]), rtol=0.01)
     # ghost velocities of a fluid at rest are zero; ghost count is what the geometry implies
     assert ng > 0 and np.all(sim.solver.nb.v.numpy()[n:n + ng] == 0)
+
+
+def test_the_interior_box_skips_only_particles_that_no_wall_concerns():
+    """The wall passes skip the particles inside Walls' interior box. With the box emptied they
+    must emit the same ghosts and apply the same safeguard, for a cloud that reaches into every
+    wall's band and its corners and beyond the walls; a box one support radius too large (which
+    would skip particles that have an image) is caught. A sloped wall leaves the box empty."""
+    from dataclasses import replace
+
+    from warpsph.neighbours import interior_box
+
+    sim = Simulation(scene_from_dict(tank_dict()))
+    m, st, pipe = sim.model, sim.state, sim.solver.neighbours
+    rng = np.random.default_rng(3)
+    n, L, r = m.n_fluid, sim.scene.tank.length, m.radius
+    cloud = np.column_stack([rng.uniform(-0.3 * r, L + 0.3 * r, n), rng.uniform(-0.3 * r, 0.5, n)])
+    cloud[:8] = [[r, 0.2], [L - r, 0.2], [0.3, r], [r, r], [L - r, r], [0.0, 0.2], [L, 0.3], [0.5, 0.0]]  # the edges
+    st.x.assign(cloud.astype(np.float32))
+    st.v.assign(rng.normal(size=(n, 2)).astype(np.float32))
+
+    def ghosts_and_safeguard(walls):
+        pipe.walls = sim.solver.walls = walls
+        pipe.build(st.x, st.v, st.rho)
+        k = slice(n, n + pipe.n_ghost)
+        ghosts = np.column_stack([pipe.nb.x.numpy()[k, :2], pipe.nb.v.numpy()[k], pipe.nb.p.numpy()[k]])
+        x, v = wp.clone(st.x), wp.clone(st.v)
+        sim.solver.wall_reflections.zero_()
+        sim.solver.enforce_impermeability(x, v)
+        order = np.lexsort(ghosts.T[::-1])
+        return ghosts[order], x.numpy(), v.numpy(), int(sim.solver.wall_reflections.numpy()[0])
+
+    walls = sim.solver.walls
+    empty = replace(walls, interior_lo=wp.vec2(1e30, 1e30), interior_hi=wp.vec2(-1e30, -1e30))
+    with_box, without = ghosts_and_safeguard(walls), ghosts_and_safeguard(empty)
+    assert with_box[3] > 0 and len(with_box[0]) > 0  # the cloud does cross the walls
+    for a, b in zip(with_box, without):
+        np.testing.assert_array_equal(a, b)
+    too_large = replace(walls, interior_lo=walls.interior_lo - wp.vec2(r, r), interior_hi=walls.interior_hi + wp.vec2(r, r))
+    assert len(ghosts_and_safeguard(too_large)[0]) < len(without[0])
+
+    lo, hi = interior_box([[0.0, 0.0], [1.0, 0.0]], [[1.0, 0.0], [-0.6, 0.8]], 0.05)
+    assert lo[0] > hi[0] and lo[1] > hi[1]
