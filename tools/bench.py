@@ -3,13 +3,16 @@
 Every run is a subprocess `python -m warpsph scene NAME --set ...` of one version of the package
 (this checkout, or a baseline commit checked out beside it as a git worktree), scored afterwards
 by this checkout's `validate_run`, so every version is judged by the same code. Runs alternate
-between versions, so they all see the same machine; nothing else should run beside it.
+between versions, so they all see the same machine; with --interleave the runs of a round even
+take turns of a second or so, all started together (tools/interleave.py), so that the machine's
+drift within minutes falls on every version alike. Nothing else should run beside it.
 
     python tools/bench.py                          # four scenes x three resolutions x both profiles
     bash tools/bench_study.sh                      # the whole study of docs/report.md (about 45 min)
     python tools/bench.py --scene wedge15 --resolution 50 --resolution 100 --setting paper --setting fast
     python tools/bench.py --scene wedge15 --setting fast --setting fast_cfl03=numerics.profile=fast,numerics.cfl=0.3
     python tools/bench.py --baseline cad36aa --scene wedge15 --resolution 100     # the issue's reference
+    python tools/bench.py --baseline cad36aa --scene wedge15 --resolution 100 --repeat 3 --interleave 1  # time-sliced
     python tools/bench.py --pysph-python /tmp/pysph-venv/bin/python --scene none  # PySPH beside, only
     python tools/bench.py --plot-only              # redraw bench.md / bench.png from bench.csv
 
@@ -90,12 +93,16 @@ def baseline_checkout(rev: str, where: Path) -> Path:
     return path
 
 
-def run_scene(source: Path, scene: str, sets: list[str], out: Path) -> None:
-    """`warpsph scene` with the package at `source` (run from a folder outside the checkout, with
-    `source` first on the path, so `python -m` imports the version asked for)."""
+def scene_command(source: Path, scene: str, sets: list[str], out: Path) -> tuple[list[str], dict]:
+    """argv and environment of `warpsph scene` with the package at `source` (run from a folder
+    outside the checkout, with `source` first on the path, so it imports the version asked for)."""
     env = {**os.environ, "PYTHONPATH": str(source), "WARPSPH_REFERENCE": str(ROOT / "warpsph" / "data" / "reference")}
-    cmd = [sys.executable, "-m", "warpsph", "scene", scene, "--out", str(out), "-q", "--no-usd",
-           *[a for s in sets for a in ("--set", s)]]
+    return ["scene", scene, "--out", str(out), "-q", "--no-usd", *[a for s in sets for a in ("--set", s)]], env
+
+
+def run_scene(source: Path, scene: str, sets: list[str], out: Path) -> None:
+    args, env = scene_command(source, scene, sets, out)
+    cmd = [sys.executable, "-m", "warpsph", *args]
     done = subprocess.run(cmd, env=env, cwd=out.parent, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
@@ -112,22 +119,55 @@ def median_run(runs: list[dict]) -> dict:
     return row
 
 
-def measure(source: Path, version: str, scene: str, resolution: str, label: str, sets: list[str],
-            extra: list[str], work: Path, tag: str = "") -> dict:
-    from warpsph.validate import validate_run
+def run_sets(scene: str, resolution: str, sets: list[str], extra: list[str]) -> list[str]:
+    return [*SCENES[scene]["sets"], f"numerics.resolution={resolution}", *sets, *extra]
 
+
+def run_dir(work: Path, version: str, label: str, scene: str, resolution: str, tag: str) -> Path:
     out = work / f"{version}-{label}-{scene}-{resolution.replace('/', '_')}{tag}" / "run"
     out.parent.mkdir(parents=True)
-    run_scene(source, scene, [*SCENES[scene]["sets"], f"numerics.resolution={resolution}", *sets, *extra], out)
+    return out
+
+
+def measure(source: Path, version: str, scene: str, resolution: str, label: str, sets: list[str],
+            extra: list[str], work: Path, tag: str = "") -> dict:
+    out = run_dir(work, version, label, scene, resolution, tag)
+    run_scene(source, scene, run_sets(scene, resolution, sets, extra), out)
+    return score(out, version, scene, resolution, label, sets, extra)
+
+
+def measure_interleaved(runs: list[tuple], scene: str, resolution: str, extra: list[str], work: Path, tag: str,
+                        slice_s: float) -> list[dict]:
+    """The runs (version, source, label, sets) of one round at once, time-sliced (interleave.py)."""
+    from interleave import loop_clock_argv, run_interleaved
+
+    commands, outs = [], []
+    for version, source, label, sets in runs:
+        out = run_dir(work, version, label, scene, resolution, tag)
+        args, env = scene_command(source, scene, run_sets(scene, resolution, sets, extra), out)
+        commands.append((loop_clock_argv(sys.executable, out.parent / "loop_clock.json", args), env, out.parent))
+        outs.append(out)
+    walls = run_interleaved(commands, slice_s)
+    return [score(out, version, scene, resolution, label, sets, extra, wall_s=wall, interleave_s=slice_s)
+            for out, wall, (version, _source, label, sets) in zip(outs, walls, runs)]
+
+
+def score(out: Path, version: str, scene: str, resolution: str, label: str, sets: list[str], extra: list[str],
+          wall_s: float | None = None, interleave_s: float = 0.0) -> dict:
+    """The row of a finished run; `wall_s`: its wall time when measured outside the run (interleaved)."""
+    from warpsph.validate import validate_run
+
     m, _rows = validate_run(scene, out, plots=False)
     run = m["run"]
+    if wall_s is not None:
+        run["wall_time_s"] = wall_s
     return {"scene": scene, "resolution": resolution, "version": version, "setting": label,
             "extra": " ".join(extra), "sets": " ".join(sets), "profile": run.get("profile") or "(none)",
             "smoothing": run.get("smoothing"), "h_over_dx": run.get("h_over_dx"),
             "integrator": run.get("integrator"), "cfl": run.get("cfl"), "particles": run["particle_count"],
             "steps": run["steps"], "wall_s": round(run["wall_time_s"], 2),
             "particle_steps_per_s": round(run["particle_count"] * run["steps"] / run["wall_time_s"]),
-            **scores(scene, m)}
+            "interleave_s": interleave_s or "", **scores(scene, m)}
 
 
 def pysph_rows(python: str, settings: list[tuple[str, list[str]]], work: Path) -> list[dict]:
@@ -200,6 +240,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=1,
                     help="rounds of the runs (versions and settings alternated in each round); a row keeps the "
                          "run of median wall time and lists every round's [default: 1]")
+    ap.add_argument("--interleave", type=float, default=0.0, metavar="SECONDS",
+                    help="run the versions and settings of a round at once, taking turns of SECONDS each, so "
+                         "that the machine's drift falls on all of them alike (tools/interleave.py) [default: off]")
     ap.add_argument("--out", type=Path, default=RESULTS / "bench", help="table stem (.csv, .md, .png)")
     ap.add_argument("--plot-only", action="store_true", help="only redraw the .md and .png from the .csv")
     args = ap.parse_args(argv)
@@ -221,10 +264,14 @@ def main(argv=None) -> int:
                         runs += [("this checkout", ROOT, label, sets) for label, sets in settings]
                         rounds = {i: [] for i in range(len(runs))}
                         for _round in range(max(args.repeat, 1)):
-                            for i, (version, source, label, sets) in enumerate(runs):
-                                row = {**measure(source, version, scene, res, label, sets + threads, args.extra,
-                                                 work, tag=str(_round)),
-                                       **info, "threads": args.threads}
+                            if args.interleave > 0:
+                                measured = measure_interleaved([(v, src, lab, sets + threads) for v, src, lab, sets in runs],
+                                                               scene, res, args.extra, work, str(_round), args.interleave)
+                            else:
+                                measured = [measure(source, version, scene, res, label, sets + threads, args.extra,
+                                                    work, tag=str(_round)) for version, source, label, sets in runs]
+                            for i, ((version, source, _label, _sets), row) in enumerate(zip(runs, measured)):
+                                row = {**row, **info, "threads": args.threads}
                                 if source is not ROOT:
                                     row["commit"] = version
                                 print(row, flush=True)
