@@ -30,7 +30,13 @@ def mls_density_kernel(smoothing):
                     rho_out: wp.array(dtype=float), used_shepard: wp.array(dtype=int), first: int):
         a = wp.tid() + first  # a fluid position in cell order; launches may cover a slice (one per CPU thread)
         xa = cs.x[a]
-        moment = wp.mat33(0.0)
+        # the six distinct entries of the symmetric A (p_0 = 1), each summed as (V_b W_ab)(p_i p_j)
+        a00 = float(0.0)
+        a01 = float(0.0)
+        a02 = float(0.0)
+        a11 = float(0.0)
+        a12 = float(0.0)
+        a22 = float(0.0)
         s = wp.vec3(0.0)
         radius2 = radius * radius
         inv_h = 1.0 / h
@@ -44,11 +50,19 @@ def mls_density_kernel(smoothing):
                     r2 = wp.dot(r_ab, r_ab)
                     if r2 < radius2:
                         w_ab = wp.static(w2)(r2, h)
-                        p = wp.vec3(1.0, r_ab[0] * inv_h, r_ab[1] * inv_h)
+                        px = r_ab[0] * inv_h
+                        py = r_ab[1] * inv_h
                         m_b = cs.m[b]
-                        moment += (w_ab * m_b / cs.rho[b]) * wp.outer(p, p)
-                        s += (m_b * w_ab) * p
+                        vw = w_ab * m_b / cs.rho[b]
+                        a00 += vw
+                        a01 += vw * px
+                        a02 += vw * py
+                        a11 += vw * (px * px)
+                        a12 += vw * (px * py)
+                        a22 += vw * (py * py)
+                        s += (m_b * w_ab) * wp.vec3(1.0, px, py)
         i = cs.index[a]
+        moment = wp.mat33(a00, a01, a02, a01, a11, a12, a02, a12, a22)
         det = wp.determinant(moment)
         if det > MLS_MIN_DETERMINANT:
             beta = wp.inverse(moment) * wp.vec3(1.0, 0.0, 0.0)
