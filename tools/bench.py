@@ -145,7 +145,7 @@ def measure_interleaved(runs: list[tuple], scene: str, resolution: str, extra: l
     for version, source, label, sets in runs:
         out = run_dir(work, version, label, scene, resolution, tag)
         args, env = scene_command(source, scene, run_sets(scene, resolution, sets, extra), out)
-        commands.append((loop_clock_argv(sys.executable, out.parent / "loop_clock.json", args), env, out.parent))
+        commands.append((loop_clock_argv(sys.executable, out.parent, args), env, out.parent))
         outs.append(out)
     walls = run_interleaved(commands, slice_s)
     return [score(out, version, scene, resolution, label, sets, extra, wall_s=wall, interleave_s=slice_s)
