@@ -25,7 +25,8 @@ from pathlib import Path
 # `python -c LOOP_CLOCK CLOCK_FILE PROGRESS_FILE ARGS...`: `warpsph ARGS...`, writing the loop's
 # start and end to CLOCK_FILE and the simulated fraction of t_end to PROGRESS_FILE (8 bytes)
 LOOP_CLOCK = """
-import json, mmap, struct, sys, time
+import faulthandler, json, mmap, struct, sys, time
+faulthandler.enable()
 from warpsph import runner, simulation
 clock_file, progress_file, sys.argv = sys.argv[1], sys.argv[2], ["warpsph", *sys.argv[3:]]
 progress_handle = open(progress_file, "r+b")
@@ -98,7 +99,8 @@ def run_interleaved(commands: list[tuple[list[str], dict, Path]], slice_s: float
     walls = []
     for (argv, _env, cwd), p, pauses in zip(commands, procs, stopped):
         if p.returncode != 0:
-            raise RuntimeError(f"warpsph {' '.join(argv[5:])} failed:\n{(Path(cwd) / 'interleave.log').read_text()[-2000:]}")
+            raise RuntimeError(f"warpsph {' '.join(argv[5:])} failed (exit status {p.returncode}):\n"
+                               f"{(Path(cwd) / 'interleave.log').read_text()[-2000:]}")
         clock = json.loads(Path(argv[3]).read_text())
         walls.append(clock["end"] - clock["start"] - overlap(pauses, clock["start"], clock["end"]))
         print(f"interleaved: {walls[-1]:.2f} s of stepping in a span of {clock['end'] - clock['start']:.2f} s, "
