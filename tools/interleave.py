@@ -25,8 +25,9 @@ from pathlib import Path
 # `python -c LOOP_CLOCK CLOCK_FILE PROGRESS_FILE ARGS...`: `warpsph ARGS...`, writing the loop's
 # start and end to CLOCK_FILE and the simulated fraction of t_end to PROGRESS_FILE (8 bytes)
 LOOP_CLOCK = """
-import faulthandler, json, mmap, struct, sys, time
+import faulthandler, json, mmap, signal, struct, sys, time
 faulthandler.enable()
+signal.signal(signal.SIGHUP, signal.SIG_IGN)  # a stopped run of a group orphaned under it gets SIGHUP
 from warpsph import runner, simulation
 clock_file, progress_file, sys.argv = sys.argv[1], sys.argv[2], ["warpsph", *sys.argv[3:]]
 progress_handle = open(progress_file, "r+b")
@@ -63,7 +64,10 @@ def run_interleaved(commands: list[tuple[list[str], dict, Path]], slice_s: float
         Path(argv[4]).write_bytes(bytes(8))
         log = open(Path(cwd) / "interleave.log", "w")
         logs.append(log)
-        procs.append(subprocess.Popen(argv, env=env, cwd=cwd, stdout=log, stderr=subprocess.STDOUT))
+        # a session of its own: stopped children left in the caller's process group would be sent
+        # SIGHUP should that group be orphaned (a benchmark started in the background of a shell)
+        procs.append(subprocess.Popen(argv, env=env, cwd=cwd, stdout=log, stderr=subprocess.STDOUT,
+                                      start_new_session=True))
         with open(argv[4], "r+b") as fh:
             progress.append(mmap.mmap(fh.fileno(), 8))
     stopped_since: dict[int, float] = {}
