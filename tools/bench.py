@@ -305,17 +305,30 @@ def _num(value) -> float | None:
 
 def speed_ratios(table: list[dict]) -> list[dict]:
     """Each row's particle-steps/s over the baseline row's of the same scene, resolution and extra
-    sets (the baseline: any version other than this checkout and PySPH)."""
+    sets (the baseline: any version other than this checkout and PySPH). Where both rows list
+    the same number of rounds (--repeat), the ratio is the median of the rounds' own ratios
+    (each round's runs saw the same stretch of the machine; with --interleave the same moments),
+    and `speed_ratio_rounds` lists them."""
     base = {(r["scene"], r["resolution"], r["extra"]): r for r in table
             if r["version"] not in ("this checkout", "PySPH 1.0b2")}
     out = []
     for r in table:
         b = base.get((r["scene"], r["resolution"], r["extra"]))
-        if b is not None and r is not b:
-            out.append({"scene": r["scene"], "resolution": r["resolution"], "extra": r["extra"],
-                        "setting": r["setting"], "baseline": b["version"],
-                        "speed_ratio": round(float(r["particle_steps_per_s"]) / float(b["particle_steps_per_s"]), 2),
-                        "wall_ratio": round(float(b["wall_s"]) / float(r["wall_s"]), 2)})
+        if b is None or r is b:
+            continue
+        row = {"scene": r["scene"], "resolution": r["resolution"], "extra": r["extra"], "setting": r["setting"],
+               "baseline": b["version"],
+               "speed_ratio": round(float(r["particle_steps_per_s"]) / float(b["particle_steps_per_s"]), 2),
+               "wall_ratio": round(float(b["wall_s"]) / float(r["wall_s"]), 2), "speed_ratio_rounds": ""}
+        mine, theirs = (str(x.get("wall_s_rounds") or "").split() for x in (r, b))
+        if len(mine) > 1 and len(mine) == len(theirs):
+            steps = float(b["steps"]) / float(r["steps"])  # the same particles: speed ratio = wall ratio / steps ratio
+            rounds = sorted(float(w_b) / float(w_r) / steps for w_r, w_b in zip(mine, theirs))
+            row["speed_ratio"] = round(rounds[(len(rounds) - 1) // 2] if len(rounds) % 2 else
+                                       0.5 * (rounds[len(rounds) // 2 - 1] + rounds[len(rounds) // 2]), 2)
+            row["speed_ratio_rounds"] = " ".join(f"{x:.2f}" for x in
+                                                 (float(w_b) / float(w_r) / steps for w_r, w_b in zip(mine, theirs)))
+        out.append(row)
     return out
 
 
