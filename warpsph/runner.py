@@ -388,15 +388,17 @@ def _loop(sim, outputs: _Outputs, progress: bool, compile_time: float, next_flus
     except OSError as exc:  # a full disk, a vanished output directory
         status, message = "failed", f"writing the output failed: {exc}"
     finally:
+        write_error = None
         try:
             outputs.flush(**attrs())
-        except OSError:
-            pass
+        except OSError as exc:  # an earlier write's error, raised when this flush was handed over
+            write_error = exc
         try:
             outputs.writer.close()  # everything handed over is written before run.h5 is closed here
-        except OSError as exc:  # a write that failed after the loop last heard from the writer
-            if status == "completed":
-                status, message = "failed", f"writing the output failed: {exc}"
+        except OSError as exc:
+            write_error = write_error or exc
+        if write_error is not None and status == "completed":  # failed after the loop last heard from the writer
+            status, message = "failed", f"writing the output failed: {write_error}"
         if outputs.frames is not None:
             outputs.frames.close()
         reflections = sim.solver.reflection_counts()

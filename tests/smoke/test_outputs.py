@@ -171,3 +171,29 @@ def test_a_frame_that_cannot_be_written_stops_the_run_and_keeps_its_files(tmp_pa
         # frame 3 was due at 0.15 s; the run stopped at the next frame (0.2 s) or flush after it
         assert t.size == f.attrs["steps"] // scene.run.probe_every + 1 and 0.15 < t[-1] < 0.3
     assert len((out / "probes.csv").read_text().splitlines()) - 1 == t.size
+
+
+def test_a_write_that_fails_after_the_last_step_still_fails_the_run(tmp_path, monkeypatch):
+    """The writer's errors also surface when the loop has ended: a flush of run.h5 that fails
+    at the end must not leave a run reported as completed."""
+    import threading
+
+    from warpsph.io.hdf5 import RunFile
+
+    original, calls = RunFile.write, {"n": 0}
+
+    def write(self, snapshot):
+        # the writer thread's last flush of a 0.1 s run fails; run.h5 is still closed on the main thread
+        if threading.current_thread().name.startswith("warpsph-writer") and snapshot["attrs"].get("sim_time_s", 0.0) >= 0.1:
+            calls["n"] += 1
+            raise OSError(28, "No space left on device")
+        return original(self, snapshot)
+
+    monkeypatch.setattr(RunFile, "write", write)
+    scene = load_scene_file(scene_path("tank"), ["numerics.resolution=10", "run.t_end=0.1", "run.frame_rate=0",
+                                                 "run.output_interval=0.2"])
+    with pytest.raises(runner.RunStopped, match=r"writing the output failed: .*No space left"):
+        runner.run(scene, tmp_path / "late", progress=False)
+    assert calls["n"] >= 1
+    with h5py.File(tmp_path / "late" / "run.h5", "r") as f:  # closed on the main thread, as before
+        assert f.attrs["status"] == "failed" and f["probes/time"].size > 1
