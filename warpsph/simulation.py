@@ -82,16 +82,10 @@ class Simulation:
 CHECKPOINT_ARRAYS = ("x", "v", "rho", "v_prev", "rho_prev")
 
 
-def save_checkpoint(sim: Simulation, path, extra: dict) -> None:
-    """Everything needed to continue exactly: particle arrays, body state, clock, step count,
-    dt history, integrator bookkeeping, counters; written to a temporary file and renamed, so a
-    crash while writing leaves the previous checkpoint intact."""
-    write_checkpoint(path, checkpoint_contents(sim, extra))
-
-
 def checkpoint_contents(sim: Simulation, extra: dict) -> dict:
-    """What save_checkpoint writes, copied out of the simulation now (`write_checkpoint` may then
-    write it while the run steps on)."""
+    """Everything needed to continue exactly: particle arrays, body state, clock, step count,
+    dt history, integrator bookkeeping, counters; copied out of the simulation now, so that
+    `write_checkpoint` may write it while the run steps on."""
     import json
 
     st = sim.state
@@ -111,6 +105,8 @@ def checkpoint_contents(sim: Simulation, extra: dict) -> dict:
 
 
 def write_checkpoint(path, contents: dict) -> None:
+    """checkpoint_contents to a temporary file, renamed over `path`: a crash while writing leaves
+    the previous checkpoint intact."""
     from pathlib import Path
 
     import h5py
