@@ -246,6 +246,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=RESULTS / "bench", help="table stem (.csv, .md, .png)")
     ap.add_argument("--plot-only", action="store_true", help="only redraw the .md and .png from the .csv")
     args = ap.parse_args(argv)
+    if args.interleave < 0:
+        raise SystemExit(f"--interleave {args.interleave:g}: give the seconds of a turn, a positive number (0: off)")
     if not args.plot_only:
         scenes = [s for s in (args.scene or list(SCENES)) if s != "none"]
         unknown = [s for s in scenes if s not in SCENES]
