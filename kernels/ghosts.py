@@ -1,9 +1,14 @@
-"""Ghost (mirror) particles for free-slip walls (paper section 2.6).
+"""Ghost (mirror) particles for the walls (paper section 2.6).
 
-A fluid particle within the support radius of a wall gets a mirror image on the other side. The
-ghost has the tangential velocity of its parent and the opposite normal velocity relative to the
-wall, u_g = u_a - 2((u_a - u_w) . n) n. Near a tank corner (two perpendicular walls both within
-reach) a double mirror fills the quadrant behind the corner.
+A fluid particle within the support radius of a wall gets a mirror image on the other side. Near
+a tank corner (two perpendicular walls both within reach) a double mirror fills the quadrant
+behind the corner. The ghost's velocity, two variants (`tank.ghost_velocity`):
+  mirror:   the paper's free-slip wall: the tangential velocity of the parent and the opposite
+            normal velocity relative to the wall, u_g = u_a - 2((u_a - u_w) . n) n;
+  no_slip:  the wall holds the water at rest for every term, u_g = 2 u_w - u_a = -u_a
+            (Colagrossi & Landrini 2003, section 3.3): with the artificial viscosity (eq. 12) the
+            wall then brakes the water moving along it, as a peer's wall particles at rest do.
+            A corner ghost, behind two such walls, gets +u_a; the symmetry plane stays a mirror.
 
 Pressure of a ghost, two variants (DESIGN.md section 1):
   mirror:      P_g = P_a, rho_g = rho_a (the paper's ghosts);
@@ -16,7 +21,7 @@ import functools
 import warp as wp
 
 from .eos import TaitEOS, tait_density
-from .neighbours import OWNER_WALL, NeighbourSet, planar
+from .neighbours import OWNER_FLUID, OWNER_WALL, NeighbourSet, planar
 
 
 @wp.func
@@ -71,12 +76,22 @@ def ghost_state_func(hydrostatic: bool):
 
 
 @functools.cache
-def wall_ghost_kernel(hydrostatic: bool):
+def wall_ghost_kernel(hydrostatic: bool, no_slip: bool = False):
     """Ghosts about straight static walls given as lines (point, inward unit normal). The sources
     are the fluid and the body ghosts: a body ghost near a wall gets its image too (method of
     images), which is what makes a symmetry plane through a body exact. An image keeps the owner of
-    its source (fluid images are wall ghosts, body-ghost images stay with their body)."""
+    its source (fluid images are wall ghosts, body-ghost images stay with their body).
+    `no_slip`: a fluid source's image behind a wall flagged in `plane_no_slip` carries -u_a
+    instead of the mirrored velocity (body-ghost images keep the mirror: they continue the body)."""
     ghost_state = ghost_state_func(hydrostatic)
+
+    @wp.func
+    def image_velocity(nb: NeighbourSet, a: int, u: wp.vec2, n: wp.vec2, plane_no_slip: wp.array(dtype=int),
+                       k: int) -> wp.vec2:
+        if wp.static(no_slip):
+            if plane_no_slip[k] != 0 and nb.owner[a] == OWNER_FLUID:
+                return -u
+        return reflect_velocity(u, wp.vec2(0.0, 0.0), n)
 
     @wp.func
     def emit_image(nb: NeighbourSet, counter: wp.array(dtype=int), first_slot: int, capacity: int, a: int,
@@ -94,6 +109,7 @@ def wall_ghost_kernel(hydrostatic: bool):
         first_slot: int,
         plane_point: wp.array(dtype=wp.vec2),
         plane_normal: wp.array(dtype=wp.vec2),
+        plane_no_slip: wp.array(dtype=int),
         corner_first: wp.array(dtype=int),
         corner_second: wp.array(dtype=int),
         interior_lo: wp.vec2,
@@ -108,13 +124,12 @@ def wall_ghost_kernel(hydrostatic: bool):
         xa = planar(nb.x[a])
         if inside_box(xa, interior_lo, interior_hi):
             return  # farther than a radius from every wall (most sources): four comparisons, not the walls' tests
-        zero = wp.vec2(0.0, 0.0)
         for k in range(plane_point.shape[0]):
             n = plane_normal[k]
             d = wp.dot(xa - plane_point[k], n)
             if d > 0.0 and d < radius:
                 emit_image(nb, counter, first_slot, capacity, a, xa, xa - 2.0 * d * n,
-                           reflect_velocity(nb.v[a], zero, n), eos, gravity)
+                           image_velocity(nb, a, nb.v[a], n, plane_no_slip, k), eos, gravity)
         for c in range(corner_first.shape[0]):
             i = corner_first[c]
             j = corner_second[c]
@@ -123,7 +138,7 @@ def wall_ghost_kernel(hydrostatic: bool):
             di = wp.dot(xa - plane_point[i], ni)
             dj = wp.dot(xa - plane_point[j], nj)
             if di > 0.0 and di < radius and dj > 0.0 and dj < radius:
-                vg = reflect_velocity(reflect_velocity(nb.v[a], zero, ni), zero, nj)
+                vg = image_velocity(nb, a, image_velocity(nb, a, nb.v[a], ni, plane_no_slip, i), nj, plane_no_slip, j)
                 emit_image(nb, counter, first_slot, capacity, a, xa, xa - 2.0 * di * ni - 2.0 * dj * nj, vg, eos,
                            gravity)
 

@@ -59,6 +59,10 @@ class TankSpec:
     symmetric: int = spec(0, lo=0, hi=1, doc="1: the left wall x = 0 is a symmetry plane (half domain)")
     no_slip: bool = spec(False, doc="walls hold the water at rest for the laminar viscosity (needs fluid.viscosity > 0; "
                                     "the symmetry plane stays free-slip)")
+    ghost_velocity: str = spec("mirror", choices=("mirror", "no_slip"),
+                               doc="velocity of the wall ghosts in every term: 'mirror' (free slip, the paper's) or "
+                                   "'no_slip' (u_g = -u, Colagrossi & Landrini 2003: the artificial viscosity brakes "
+                                   "the water along the walls, as wall particles at rest do; not the symmetry plane)")
 
 
 @dataclass(kw_only=True)
@@ -662,6 +666,9 @@ def validate_scene(scene: Scene) -> None:
         raise SceneError(f"scene field 'bodies': duplicate body names {body_names}")
     if t.symmetric and "left" not in t.walls:
         raise SceneError("scene field 'tank.symmetric': the symmetry plane is the left wall; add 'left' to tank.walls")
+    if t.no_slip and t.ghost_velocity == "no_slip":
+        raise SceneError("scene field 'tank.no_slip': with tank.ghost_velocity = 'no_slip' every term, the laminar "
+                         "viscosity included, already sees the walls at rest; set tank.no_slip = false")
     if t.no_slip and scene.fluid.viscosity <= 0.0:
         raise SceneError("scene field 'tank.no_slip': a no-slip wall acts through the laminar viscosity; "
                          "set fluid.viscosity > 0 (water: 1.0e-6 m^2/s) or tank.no_slip = false")

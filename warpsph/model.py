@@ -44,7 +44,7 @@ class Model:
     plane_point: np.ndarray
     plane_normal: np.ndarray
     corners: np.ndarray  # (n, 2) indices into the planes
-    plane_no_slip: np.ndarray  # per plane: 1 if no-slip for the laminar viscosity
+    plane_no_slip: np.ndarray  # per plane: 1 if the wall holds the water (tank.no_slip or tank.ghost_velocity; not a symmetry plane)
     grid_dims: tuple
     box_lo: np.ndarray  # particles outside [box_lo, box_hi] have crossed a wall
     box_hi: np.ndarray
@@ -95,8 +95,8 @@ def build_model(scene: Scene, device: str = "cpu") -> Model:
     normals = np.array([_WALLS[w](L)[1] for w in walls], dtype=np.float32).reshape(-1, 2)
     corners = np.array([(walls.index(a), walls.index(b)) for a, b in _CORNERS
                         if a in walls and b in walls], dtype=np.int32).reshape(-1, 2)
-    no_slip = np.array([int(scene.tank.no_slip and not (w == "left" and scene.tank.symmetric)) for w in walls],
-                       dtype=np.int32)
+    holds = scene.tank.no_slip or scene.tank.ghost_velocity == "no_slip"
+    no_slip = np.array([int(holds and not (w == "left" and scene.tank.symmetric)) for w in walls], dtype=np.int32)
 
     lo = np.array([0.0 if "left" in walls else -_UNBOUNDED, 0.0 if "floor" in walls else -_UNBOUNDED])
     hi = np.array([L if "right" in walls else _UNBOUNDED, _UNBOUNDED])

@@ -31,7 +31,7 @@ GHOST_GROWTH = 1.5
 @dataclass
 class Walls:
     """The static walls on the device: lines (point, inward normal), the corners where two of
-    them meet (double mirrors), and which walls hold the fluid (no-slip laminar viscosity).
+    them meet (double mirrors), and which walls hold the fluid (tank.no_slip, tank.ghost_velocity).
     `interior_lo`, `interior_hi`: a box whose points are farther than a support radius from
     every wall (kernels/ghosts.py: they neither emit a ghost nor need a safeguard)."""
     point: wp.array
@@ -87,7 +87,7 @@ class NeighbourPipeline:
         self.body_faces = body_faces
         self.n_fluid = model.n_fluid
         hydrostatic = model.scene.numerics.ghost_pressure == "hydrostatic"
-        self.wall_ghost_kernel = ghosts.wall_ghost_kernel(hydrostatic)
+        self.wall_ghost_kernel = ghosts.wall_ghost_kernel(hydrostatic, no_slip=model.scene.tank.ghost_velocity == "no_slip")
         geom, dev = model.bodies, model.device
         self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic) if geom is not None and geom.has_mirror else None
         self.boundary = model.boundary_particles
@@ -230,7 +230,7 @@ class NeighbourPipeline:
         sources = self.n_fluid + n_body
         self.ghost_counter.zero_()
         self.launch(self.wall_ghost_kernel, sources,
-                    [self._nb, sources, w.point, w.normal, w.corner_first, w.corner_second, w.interior_lo,
+                    [self._nb, sources, w.point, w.normal, w.no_slip, w.corner_first, w.corner_second, w.interior_lo,
                      w.interior_hi, m.radius, m.eos, m.gravity, self.ghost_counter, room])
         return int(self.ghost_counter.numpy()[0])
 

@@ -51,7 +51,7 @@ class Solver:
             self.force_factor = wp.vec2(*model.force_factor)
         self.nu = model.scene.fluid.viscosity
         if self.nu > 0.0:
-            self.laminar_kernel = viscosity.laminar_viscosity_kernel(sm, no_slip=bool(model.plane_no_slip.any()))
+            self.laminar_kernel = viscosity.laminar_viscosity_kernel(sm, no_slip=model.scene.tank.no_slip)
             # explicit diffusion limit of the laminar term, dt <= 0.125 h^2 / nu (Morris et al. 1997)
             self.dt_viscous = 0.125 * model.h * model.h / self.nu
         self.mls_kernel = mls.mls_density_kernel(sm)

@@ -25,6 +25,7 @@ def test_named_scenes_load():
     ("fluid.colour=3", "'fluid.colour': unknown key"),
     ("fluid.depth=0.7", "'fluid.depth': 0.7 m exceeds tank.height"),
     ("tank.walls=['left','roof']", "'tank.walls[1]': 'roof' is not allowed"),
+    ("tank.ghost_velocity='sticky'", "'tank.ghost_velocity': 'sticky' is not allowed; choose one of: mirror, no_slip"),
     ("run.probe_every=1.5", "'run.probe_every': expected an integer"),
 ])
 def test_bad_values_name_the_field(override, fragment):

@@ -112,3 +112,63 @@ def test_the_interior_box_skips_only_particles_that_no_wall_concerns():
 
     lo, hi = interior_box([[0.0, 0.0], [1.0, 0.0]], [[1.0, 0.0], [-0.6, 0.8]], 0.05)
     assert lo[0] > hi[0] and lo[1] > hi[1]
+
+
+@pytest.mark.parametrize("symmetric", [0, 1])
+def test_no_slip_ghosts_carry_the_velocity_that_vanishes_on_the_wall(symmetric):
+    """tank.ghost_velocity = 'no_slip' (Colagrossi & Landrini 2003): behind a wall a ghost carries
+    -u, behind two (a corner) +u; a symmetry plane keeps the mirror. The default 'mirror' flips
+    only the normal component. A stream (U, V) fills the tank, so each ghost's parent velocity is
+    known without knowing its parent. Catches the flag ignored, a lost sign or a corner composed
+    wrongly, and a no-slip symmetry plane."""
+    U, V = 0.7, -0.3
+    seen = {}
+    for ghost_velocity in ("mirror", "no_slip"):
+        sim = Simulation(scene_from_dict(tank_dict(tank__ghost_velocity=ghost_velocity, tank__symmetric=symmetric)))
+        st, pipe = sim.state, sim.solver.neighbours
+        st.v.fill_(wp.vec2(U, V))
+        pipe.build(st.x, st.v, st.rho)
+        n, k = sim.model.n_fluid, slice(sim.model.n_fluid, sim.model.n_fluid + pipe.n_ghost)
+        xg, vg = pipe.nb.x.numpy()[k, :2], pipe.nb.v.numpy()[k]
+        L = sim.scene.tank.length
+        behind_left, behind_right, below = xg[:, 0] < 0.0, xg[:, 0] > L, xg[:, 1] < 0.0
+        seen[ghost_velocity] = {
+            "left": vg[behind_left & ~below], "right": vg[behind_right & ~below], "floor": vg[below & ~behind_left & ~behind_right],
+            "left corner": vg[below & behind_left], "right corner": vg[below & behind_right]}
+        assert all(len(v) for v in seen[ghost_velocity].values()), {w: len(v) for w, v in seen[ghost_velocity].items()}
+    mirror = {"left": (-U, V), "right": (-U, V), "floor": (U, -V), "left corner": (-U, -V), "right corner": (-U, -V)}
+    held = {"left": (-U, -V), "right": (-U, -V), "floor": (-U, -V), "left corner": (U, V), "right corner": (U, V)}
+    if symmetric:  # the left wall is a symmetry plane: a mirror, also in the corner it makes with the floor
+        held.update({"left": (-U, V), "left corner": (U, -V)})
+    for ghost_velocity, expected in (("mirror", mirror), ("no_slip", held)):
+        for wall, v in seen[ghost_velocity].items():
+            np.testing.assert_allclose(v, np.broadcast_to(expected[wall], v.shape), atol=1e-6,
+                                       err_msg=f"{ghost_velocity} ghosts behind the {wall}")
+
+
+def test_no_slip_ghosts_brake_a_stream_along_the_floor_through_the_artificial_viscosity():
+    """Without gravity, a uniform stream along the floor is an exact steady state over mirror
+    (free-slip) ghosts: every pair's relative velocity vanishes. Over no-slip ghosts the artificial
+    viscosity (eq. 12, no laminar term) brakes the rows within a support radius of the floor, the
+    first row most, and leaves the rows beyond it untouched. Catches no-slip velocities that reach
+    the continuity or pressure of the bulk, or a braking that pushes the water on."""
+    U = 0.5
+    accel = {}
+    for ghost_velocity in ("mirror", "no_slip"):
+        scene = scene_from_dict(tank_dict(tank__ghost_velocity=ghost_velocity, numerics__gravity=0.0,
+                                          numerics__alpha=0.1, fluid__initial_pressure="hydrostatic"))
+        sim = Simulation(scene)
+        st = sim.state
+        x = st.x.numpy()
+        st.v.fill_(wp.vec2(U, 0.0))
+        sim.solver.eval_rates(st.x, st.v, st.rho)
+        accel[ghost_velocity] = sim.solver.accel.numpy()
+    dx, radius = sim.model.dx, sim.model.radius
+    middle = (x[:, 0] > 0.3) & (x[:, 0] < 0.7) & (x[:, 1] < 0.5 * scene.fluid.depth)
+    np.testing.assert_array_equal(accel["mirror"][middle], 0.0)
+    first_row = middle & (x[:, 1] < dx)
+    second_row = middle & (x[:, 1] > dx) & (x[:, 1] < 2 * dx)
+    beyond = middle & (x[:, 1] > radius)
+    a_first, a_second = accel["no_slip"][first_row, 0].mean(), accel["no_slip"][second_row, 0].mean()
+    assert a_first < a_second < 0.0, (a_first, a_second)
+    np.testing.assert_array_equal(accel["no_slip"][beyond], 0.0)

@@ -34,11 +34,12 @@ def test_laminar_term_is_nu_times_the_laplacian_of_a_quadratic_field(name, h_ove
     np.testing.assert_allclose(acc.numpy()[inside], 2.0 * NU, rtol=0.02)
 
 
-def _viscous_accel(no_slip: bool, velocity) -> tuple[np.ndarray, np.ndarray]:
+def _viscous_accel(no_slip: bool, velocity, ghost_velocity: str = "mirror") -> tuple[np.ndarray, np.ndarray]:
     """Acceleration of the tank's fluid from the laminar term alone (rates with nu minus without)."""
     accel = []
     for nu in (NU, 0.0):
         scene = scene_from_dict(tank_dict(fluid__viscosity=nu, tank__no_slip=no_slip and nu > 0,
+                                          tank__ghost_velocity=ghost_velocity,
                                           numerics__gravity=0.0, fluid__initial_pressure="hydrostatic"))
         sim = Simulation(scene)
         st = sim.state
@@ -84,9 +85,25 @@ def test_no_slip_floor_brakes_a_uniform_stream_and_free_slip_does_not():
             assert np.abs(a[first]).max() < 1e-3 * scale
 
 
+def test_no_slip_ghosts_give_the_laminar_term_the_no_slip_wall():
+    """With tank.ghost_velocity = 'no_slip' the ghosts already carry -u, so the laminar term reads
+    them as they are and gives what tank.no_slip gives over mirror ghosts (which it recovers the
+    no-slip velocity for): the same accelerations, for a shear flow with both components."""
+    def flow(x):
+        return np.column_stack([0.4 * x[:, 1] + 0.1, 0.2 * x[:, 0]])
+    x, recovered = _viscous_accel(True, flow)
+    _, stored = _viscous_accel(False, flow, ghost_velocity="no_slip")
+    _, free = _viscous_accel(False, flow)
+    near = x[:, 1] < 0.1
+    assert np.abs(recovered[near] - free[near]).max() > 0.1 * np.abs(recovered[near]).max()  # the walls matter here
+    np.testing.assert_allclose(stored, recovered, rtol=1e-4, atol=1e-5 * np.abs(recovered).max())
+
+
 def test_no_slip_needs_a_viscosity_and_viscosity_no_body():
     with pytest.raises(SceneError, match="tank.no_slip"):
         scene_from_dict(tank_dict(tank__no_slip=True))
+    with pytest.raises(SceneError, match="scene field 'tank.no_slip': with tank.ghost_velocity = 'no_slip'"):
+        scene_from_dict(tank_dict(tank__no_slip=True, fluid__viscosity=NU, tank__ghost_velocity="no_slip"))
     d = tank_dict(fluid__viscosity=1e-6)
     d["bodies"] = [{"name": "w", "shape": "wedge", "position": [0.5, 0.55]}]
     with pytest.raises(SceneError, match="fluid.viscosity"):
