@@ -354,6 +354,28 @@ def time_to_slamming_pressure(table: list[dict]) -> list[dict]:
     return out
 
 
+def slamming_pressure_over_extras(table: list[dict]) -> list[dict]:
+    """Per version and setting, the cheapest wedge15 run with its P2 peak within 15 % of the MLM
+    over every extra set it ran with (a resolution, shifting, the short slam-only run: what a user
+    could have chosen), and how many times shorter that is than the baseline's cheapest."""
+    best: dict = {}
+    for r in table:
+        if r["scene"] == "wedge15" and _num(r.get("P2_err")) is not None and abs(float(r["P2_err"])) <= P2_TOLERANCE:
+            key = (r["version"], r["setting"])
+            if key not in best or float(r["wall_s"]) < float(best[key]["wall_s"]):
+                best[key] = r
+    baseline = [r for (version, _setting), r in best.items() if version not in ("this checkout", "PySPH 1.0b2")]
+    out = []
+    for (version, setting), r in sorted(best.items()):
+        row = {"version": version, "setting": setting, "cheapest_run": f"{r['resolution']} /m {r['extra']}".strip(),
+               "wall_min": round(float(r["wall_s"]) / 60, 2), "P2_kPa": r["P2_kPa"], "P2_err": r["P2_err"],
+               "baseline_wall_over_wall": ""}
+        if len(baseline) == 1 and version == "this checkout":
+            row["baseline_wall_over_wall"] = round(float(baseline[0]["wall_s"]) / float(r["wall_s"]), 2)
+        out.append(row)
+    return out
+
+
 def _markdown(rows: list[dict], columns: list[str] | None = None) -> str:
     return markdown_table(rows, columns) if rows else "(none)\n"
 
@@ -371,7 +393,9 @@ def write_markdown(table: list[dict], path: Path) -> None:
         parts += [f"\n## {scene}\n\n", _markdown(rows, [c for c in cols if any(r.get(c) for r in rows)])]
     parts += ["\n## Speed against the baseline (same scene, resolution and extra sets)\n\n", _markdown(speed_ratios(table))]
     parts += ["\n## Wall time to a slamming pressure (wedge15 P2 peak within 15 % of the MLM)\n\n",
-              _markdown(time_to_slamming_pressure(table))]
+              _markdown(time_to_slamming_pressure(table)),
+              "\n### The cheapest over every extra set (resolution, shifting, slam only)\n\n",
+              _markdown(slamming_pressure_over_extras(table))]
     path.write_text("".join(parts))
     print(f"wrote {path}")
 

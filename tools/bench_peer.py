@@ -2,8 +2,13 @@
 
 The case is pysph.examples.dam_break_2d (Gomez-Gesteira et al. 2010): a column 1 m wide and 2 m
 high at the left wall of a 4 m tank, c0 = 10 sqrt(2 g 2 m) = 62.64 m/s, dx = 0.03 m, to
-t = 0.5 s. warpsph runs it with its own model (Wendland C2, h = 1.3 dx like PySPH's quintic,
-ghost walls, MLS every 20 steps, artificial viscosity alpha = 0.1 like the peer). The error
+t = 0.5 s. warpsph runs it with its own model (the profile's kernel and integrator; here, without
+a profile, Wendland C2 at h = 1.3 dx like PySPH's quintic), ghost walls, MLS every 20 steps and
+the peer's artificial viscosity alpha = 0.1. PySPH's walls are particles at rest that enter its
+continuity and momentum equations (WCSPHScheme: sources = fluid and walls), so its artificial
+viscosity brakes the water along them; warpsph's ghosts do the same with tank.ghost_velocity =
+"no_slip" (u_g = -u), which the case sets ("mirror", the free-slip ghosts of the paper, is one
+--set away; its front runs ahead a little more at Z = 2). The error
 reported beside the speed is the surge front against Martin & Moyce (n^2 = 2) as T at Z = 2, 3
 (T = t sqrt(2 g / L)), next to PySPH's own front (shared/peers/pysph/summary.md).
 
@@ -43,7 +48,8 @@ def peer_scene(dx: float, t_end: float, threads: int, integrator: str | None = N
         numerics.update(smoothing="wendland", h_over_dx=1.3, integrator=integrator, cfl=0.25)
     return {
         "name": "pysph_dam_break_2d", "description": "PySPH's dam_break_2d case",
-        "tank": {"length": 4.0, "height": 4.0, "walls": ["left", "right", "floor"]},
+        "tank": {"length": 4.0, "height": 4.0, "walls": ["left", "right", "floor"],
+                 "ghost_velocity": "no_slip"},  # like the peer's wall particles at rest
         "fluid": {"width": 1.0, "depth": 2.0, "sound_speed": 10 * math.sqrt(2 * 9.81 * 2.0),
                   "initial_pressure": "dam_break"},
         "numerics": numerics,

@@ -182,7 +182,8 @@ class Solver:
         neighbour build is needed."""
         m = self.model
         self._launch_sliced(self.shifting_kernel,
-                            [self.nb, m.h, m.radius, self.w_at_dx, m.scene.numerics.shifting, dt, x, v, rho])
+                            [self.neighbours.cell_ordered, m.h, m.radius, self.w_at_dx, m.scene.numerics.shifting,
+                             dt, x, v, rho])
 
     def enforce_impermeability(self, x: wp.array, v: wp.array, body: BodyState | None = None) -> None:
         """Mirror back any particle that ended a step behind a tank wall or inside a body

@@ -6,7 +6,7 @@ import warp as wp
 from warpsph.initial import lattice
 from warpsph.kernels.shifting import shifting_kernel
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
-from sph_fixtures import neighbour_set
+from sph_fixtures import in_cell_order, neighbour_set
 
 DX = 0.01
 H = 1.33 * DX
@@ -27,7 +27,8 @@ def _shift_state(x, v, rho=None, coefficient=2.0, name="gaussian"):
     out_v = wp.array(np.asarray(v, dtype=np.float32), dtype=wp.vec2)
     out_rho = wp.array(np.asarray(rho, dtype=np.float32), dtype=float)
     wp.launch(shifting_kernel(sm), dim=len(x),
-              inputs=[nb, H, radius, float(sm.w(DX, H)), coefficient, DT, out_x, out_v, out_rho, 0])
+              inputs=[in_cell_order(nb, x, radius), H, radius, float(sm.w(DX, H)), coefficient, DT, out_x, out_v,
+                      out_rho, 0])
     return (out_x.numpy().astype(np.float64), out_v.numpy().astype(np.float64),
             out_rho.numpy().astype(np.float64))
 
@@ -120,3 +121,65 @@ def test_density_and_velocity_follow_the_shifted_particle():
     np.testing.assert_allclose(new_rho[i] - rho[i], 1000.0 * k * d[1], rtol=0.1)
     np.testing.assert_allclose(new_v[i, 0] - v[i, 0], shear * d[1], rtol=0.1)
     assert abs(new_v[i, 1]) < 1e-3 * abs(shear * d[1])
+
+
+def _reference_shift(x, v, rho, m, n_fluid, coefficient, radius, w_dx):
+    """Eq. (1)-(3) in float64 over every particle within the support (fluid and ghosts) by brute
+    force, with the truncated Gaussian of paper eq. 4; also each fluid particle's div r."""
+    norm = 1.0 / (np.pi * (1.0 - 10.0 * np.exp(-9.0)))
+    out_x, out_v, out_rho, div = x[:n_fluid].copy(), v[:n_fluid].copy(), rho[:n_fluid].copy(), np.zeros(n_fluid)
+    for a in range(n_fluid):
+        r = x[a] - x
+        r2 = np.einsum("ij,ij->i", r, r)
+        near = (r2 < radius * radius) & (np.arange(len(x)) != a)
+        r, r2 = r[near], r2[near]
+        q2 = r2 / H**2
+        vgw = r * (m[near] / rho[near] * np.exp(-q2) * (-2.0 * norm / H**4))[:, None]
+        ratio = (np.exp(-q2) - np.exp(-9.0)) * norm / H**2 / w_dx
+        gradient = ((1.0 + 0.2 * ratio**4)[:, None] * vgw).sum(axis=0)
+        inward = vgw.sum(axis=0)
+        div[a] = -np.einsum("ij,ij->", r, vgw)
+        shift = -coefficient * H * np.linalg.norm(v[a]) * DT * gradient
+        if div[a] < 1.5:
+            n = inward / np.linalg.norm(inward)
+            shift -= np.dot(shift, n) * n
+        out_x[a] += shift
+        out_rho[a] += np.dot(((rho[near] - rho[a])[:, None] * vgw).sum(axis=0), shift)
+        out_v[a] += np.einsum("ij,ik->jk", v[near] - v[a], vgw) @ shift
+    return out_x, out_v, out_rho, div
+
+
+def test_the_kernel_sums_eq_1_to_3_over_the_fluid_and_the_ghosts():
+    """The shifting kernel against a float64 brute-force sum of eq. (1)-(3) over a jittered block
+    with a free surface, random velocities and densities, and a layer of ghosts under its floor
+    (the set in cell order holds them after the fluid, as the solver's does). Catches a neighbour
+    run left out (the ghosts', or a row), a result written to the wrong particle (cell order
+    against state order) and the free-surface rule applied to the wrong side of its threshold."""
+    rng = np.random.default_rng(7)
+    fluid = _block(width=0.2, height=0.12) + [0.0, 0.5 * DX]
+    fluid = fluid + rng.uniform(-0.2, 0.2, fluid.shape) * DX
+    ghosts = fluid[fluid[:, 1] < 4 * DX] * [1.0, -1.0]  # mirrored about the floor y = 0
+    x = np.vstack([fluid, ghosts])
+    n_fluid, n = len(fluid), len(x)
+    v = rng.normal(0.0, 1.0, (n, 2))
+    rho = 1000.0 * (1.0 + rng.uniform(-0.01, 0.01, n))
+    m = np.full(n, 1000.0 * DX * DX)
+    sm = SMOOTHING_FUNCTIONS["gaussian"]
+    radius, w_dx, coefficient = sm.support * H, float(sm.w(DX, H)), 6.0
+    nb, grid = neighbour_set(x, v=v, rho=rho, m=m, radius=radius)
+    cs = in_cell_order(nb, x, radius, n_fluid=n_fluid)
+    state = [wp.array(np.asarray(a[:n_fluid], dtype=np.float32), dtype=t) for a, t in
+             ((x, wp.vec2), (v, wp.vec2), (rho, float))]
+    wp.launch(shifting_kernel(sm), dim=n_fluid, inputs=[cs, H, radius, w_dx, coefficient, DT, *state, 0])
+    got_x, got_v, got_rho = (a.numpy().astype(np.float64) for a in state)
+    want_x, want_v, want_rho, div = _reference_shift(x.astype(np.float32).astype(np.float64), v, rho, m, n_fluid,
+                                                     coefficient, radius, w_dx)
+    clear = np.abs(div - 1.5) > 0.02  # float32 may fall on either side of the threshold within that
+    assert clear.sum() > 0.95 * n_fluid and (div[clear] < 1.5).sum() > 20  # both branches are tested
+    shift = np.linalg.norm(want_x - x[:n_fluid], axis=1)
+    assert shift[clear].min() > 0.0
+    scale = shift.max()
+    np.testing.assert_allclose(got_x[clear] - x[:n_fluid][clear].astype(np.float32), want_x[clear] - x[:n_fluid][clear],
+                               atol=1e-3 * scale)
+    np.testing.assert_allclose(got_rho[clear], want_rho[clear], rtol=0, atol=1e-3 * np.abs(want_rho - rho[:n_fluid]).max() + 1e-3)
+    np.testing.assert_allclose(got_v[clear], want_v[clear], rtol=0, atol=1e-3 * np.abs(want_v - v[:n_fluid]).max() + 1e-6)
