@@ -42,6 +42,7 @@ import warp as wp
 from .bodies import BodyFaces
 from .cells import CellOrderedSet, cell_of, reach_rows, row_run
 from .eos import TaitEOS
+from .reduce import rows_reaching
 
 
 @functools.cache
@@ -155,13 +156,6 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
 
 
 @wp.kernel
-def running_max(values: wp.array(dtype=int)):
-    """values[k] = max(values[0..k]), in place (one thread; a few entries)."""
-    for k in range(1, values.shape[0]):
-        values[k] = wp.max(values[k], values[k - 1])
-
-
-@wp.kernel
 def sum_rate_rows(
     drho_rows: wp.array2d(dtype=float),
     acc_rows: wp.array2d(dtype=wp.vec2),
@@ -180,11 +174,9 @@ def sum_rate_rows(
     """The rates of each fluid particle from the rows of the slices (eq. 8, eq. 11 + g), from cell
     order (`index`: position -> fluid index) back to the state's order. Slice k (its particles
     from row_first[k] on) writes its row only before written_end[k]: its own particles and the
-    neighbours after them, a few grid rows. Position j therefore reads only the rows of its own
-    slice and of the slices before it that reach it (the other entries are zero: the sums are
-    the same, in the same order), and clears what it read for the next pass, so the rows need no
-    zeroing of their own. `written_end` must hold its running maximum (`running_max`), so that
-    the walk back over the slices can stop at the first that cannot reach j.
+    neighbours after them, a few grid rows. Position j therefore reads only the rows that reach
+    it (`rows_reaching`), and clears what it read for the next pass, so the rows need no zeroing
+    of their own.
 
     With the rates complete, the limit of the adaptive time step is taken here too (no pass of
     its own): dt_min[0] = min over particles of the force criterion sqrt(h/|f_a|) and the
@@ -193,15 +185,7 @@ def sum_rate_rows(
     cell order). dt_min must be reset before the launch; its atomic minimum is safe in one CPU
     launch, and on CUDA."""
     j = wp.tid()
-    last = drho_rows.shape[0] - 1
-    own = wp.min(j * drho_rows.shape[0] / drho_rows.shape[1], last)  # about j's slice, then exactly:
-    while own > 0 and row_first[own] > j:
-        own -= 1
-    while own < last and row_first[own + 1] <= j:
-        own += 1
-    first = own
-    while first > 0 and written_end[first - 1] > j:
-        first -= 1
+    first, own = rows_reaching(j, row_first, written_end, drho_rows.shape[1])
     drho = float(0.0)
     acc = wp.vec2(0.0, 0.0)
     mu = float(0.0)

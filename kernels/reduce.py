@@ -37,3 +37,29 @@ def sum_rows(parts: wp.array2d(dtype=wp.vec2), total: wp.array(dtype=wp.vec2)):
     for i in range(parts.shape[0]):
         acc += parts[i, j]
     total[j] = acc
+
+
+@wp.kernel
+def running_max(values: wp.array(dtype=int)):
+    """values[k] = max(values[0..k]), in place (one thread; a few entries)."""
+    for k in range(1, values.shape[0]):
+        values[k] = wp.max(values[k], values[k - 1])
+
+
+@wp.func
+def rows_reaching(j: int, row_first: wp.array(dtype=int), written_end: wp.array(dtype=int), n: int):
+    """(first, own): the rows of partial sums that hold entries of position j of n, when slice k
+    (its positions from row_first[k] on) wrote its row only before written_end[k] (its own
+    positions and the neighbours after them) and written_end holds its running maximum
+    (`running_max`): j's own slice and the slices before it that reach j. The other rows hold
+    zeros at j, so a sum over these is the sum over all, in the same order."""
+    last = row_first.shape[0] - 1
+    own = wp.min(j * row_first.shape[0] / n, last)  # about j's slice, then exactly:
+    while own > 0 and row_first[own] > j:
+        own -= 1
+    while own < last and row_first[own + 1] <= j:
+        own += 1
+    first = own
+    while first > 0 and written_end[first - 1] > j:
+        first -= 1
+    return first, own

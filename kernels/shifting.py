@@ -22,63 +22,139 @@ so that a particle shifted across a pressure gradient takes the pressure of wher
 
 Ghosts take part as neighbours, so a particle next to a wall or a body sees a full support and
 is not pulled into it. The sums run over the neighbour set in cell order (kernels/cells.py), as
-the rates and the MLS do, so that shifting needs no HashGrid.
+the rates and the MLS do, so that shifting needs no HashGrid, and each fluid pair once, by its
+lower position (`shifting_sums`): the other particle's terms go into the row of the slice, and
+`apply_shift` adds up the rows and moves the particles.
 """
 import functools
 
 import warp as wp
 
 from .cells import CellOrderedSet, cell_of, reach_rows, row_run
+from .reduce import rows_reaching
 
 ANTI_CLUMPING_R = wp.constant(0.2)
 # Lind et al. (2012) use 1.5 in 2D for the free-surface threshold of div r (full support: 2).
 FREE_SURFACE_DIV_R = wp.constant(1.5)
 
 
+@wp.struct
+class ShiftingSums:
+    """Per slice (row) and fluid position in cell order, the sums of eq. (1)-(3): a pair adds to
+    both of its particles, to the other one's row of the slice that evaluates it (as the rates
+    do, kernels/rates.py), and `apply_shift` adds the rows up."""
+
+    gradient: wp.array2d(dtype=wp.vec2)  # eq. (1): sum_b [1 + R (W_ab / W(dx))^4] V_b grad_a W_ab
+    inward: wp.array2d(dtype=wp.vec2)  # sum_b V_b grad_a W_ab (minus the free-surface normal)
+    div_r: wp.array2d(dtype=float)  # eq. (2)
+    grad_rho: wp.array2d(dtype=wp.vec2)  # eq. (3)
+    grad_v: wp.array2d(dtype=wp.mat22)
+
+
+def shifting_sums(rows: int, n: int, device) -> ShiftingSums:
+    """Zeroed rows of partial sums for `rows` slices of n fluid particles."""
+    sums = ShiftingSums()
+    sums.gradient = wp.zeros((rows, n), dtype=wp.vec2, device=device)
+    sums.inward = wp.zeros((rows, n), dtype=wp.vec2, device=device)
+    sums.div_r = wp.zeros((rows, n), dtype=float, device=device)
+    sums.grad_rho = wp.zeros((rows, n), dtype=wp.vec2, device=device)
+    sums.grad_v = wp.zeros((rows, n), dtype=wp.mat22, device=device)
+    return sums
+
+
 @functools.cache
-def shifting_kernel(smoothing):
+def shifting_sums_kernel(smoothing):
     w2, grad_factor = smoothing.w2, smoothing.grad_factor  # from r^2, as in the rates kernel
 
     @wp.kernel(module="unique")
-    def shift_particles(cs: CellOrderedSet, h: float, radius: float, w_dx: float, coefficient: float, dt: float,
-                        x: wp.array(dtype=wp.vec2), v: wp.array(dtype=wp.vec2), rho: wp.array(dtype=float),
-                        first: int):
-        a = wp.tid() + first  # a fluid position in cell order; launches may cover a slice (one per CPU thread)
+    def shifting_sums(cs: CellOrderedSet, h: float, radius: float, inv_w_dx: float, sums: ShiftingSums,
+                      written_end: wp.array(dtype=int), slot: int, first: int):
+        a = wp.tid() + first  # a fluid position in cell order; launches cover a slice (one per CPU thread)
         xa = cs.x[a]
+        rho_a = cs.rho[a]
+        v_a = cs.v[a]
+        volume_a = cs.m[a] / rho_a
         radius2 = radius * radius
         gradient = wp.vec2(0.0, 0.0)
         inward = wp.vec2(0.0, 0.0)
         div_r = float(0.0)
-        rho_a = cs.rho[a]
-        v_a = cs.v[a]
         grad_rho = wp.vec2(0.0, 0.0)
         grad_v = wp.mat22(0.0)
+        last_b = a  # the last position this particle writes in its rows
         ix, iy = cell_of(cs, xa)
         row_first, row_end = reach_rows(cs, iy)
         for ghosts in range(2):  # the fluid's runs, then the ghosts'
             for row in range(row_first, row_end):
                 run_first, run_end = row_run(cs, ghosts, row, ix)
+                if ghosts == 0:
+                    run_first = wp.max(run_first, a + 1)  # a fluid pair once, by its lower position
                 for b in range(run_first, run_end):
                     r_ab = xa - cs.x[b]
                     r2 = wp.dot(r_ab, r_ab)
-                    if r2 < radius2 and b != a:
+                    if r2 < radius2:
+                        grad_w = r_ab * wp.static(grad_factor)(r2, h)
+                        ratio = wp.static(w2)(r2, h) * inv_w_dx
+                        clumping = 1.0 + ANTI_CLUMPING_R * ratio * ratio * ratio * ratio
                         rho_b = cs.rho[b]
-                        volume_grad_w = r_ab * (cs.m[b] / rho_b * wp.static(grad_factor)(r2, h))
-                        ratio = wp.static(w2)(r2, h) / w_dx
-                        gradient += (1.0 + ANTI_CLUMPING_R * ratio * ratio * ratio * ratio) * volume_grad_w
+                        d_rho = rho_b - rho_a
+                        d_v = cs.v[b] - v_a
+                        volume_grad_w = (cs.m[b] / rho_b) * grad_w
+                        gradient += clumping * volume_grad_w
                         inward += volume_grad_w
                         div_r -= wp.dot(r_ab, volume_grad_w)
-                        grad_rho += (rho_b - rho_a) * volume_grad_w
-                        grad_v += wp.outer(cs.v[b] - v_a, volume_grad_w)
-        shift = -(coefficient * h * wp.length(v_a) * dt) * gradient
-        if div_r < FREE_SURFACE_DIV_R:
-            inward_length = wp.length(inward)
-            if inward_length > 0.0:
-                n = inward / inward_length
-                shift = shift - wp.dot(shift, n) * n
-        i = cs.index[a]
-        x[i] = x[i] + shift
-        rho[i] = rho[i] + wp.dot(grad_rho, shift)
-        v[i] = v[i] + grad_v * shift
+                        grad_rho += d_rho * volume_grad_w
+                        grad_v += wp.outer(d_v, volume_grad_w)
+                        if ghosts == 0:
+                            # b's terms: grad_b W_ba = -grad_w, r_ba = -r_ab, V_a for V_b, and the
+                            # differences change sign with the gradient, so they stay as they are
+                            share = volume_a * grad_w
+                            wp.atomic_sub(sums.gradient, slot, b, clumping * share)
+                            wp.atomic_sub(sums.inward, slot, b, share)
+                            wp.atomic_sub(sums.div_r, slot, b, wp.dot(r_ab, share))
+                            wp.atomic_add(sums.grad_rho, slot, b, d_rho * share)
+                            wp.atomic_add(sums.grad_v, slot, b, wp.outer(d_v, share))
+                            last_b = wp.max(last_b, b)
+        wp.atomic_add(sums.gradient, slot, a, gradient)
+        wp.atomic_add(sums.inward, slot, a, inward)
+        wp.atomic_add(sums.div_r, slot, a, div_r)
+        wp.atomic_add(sums.grad_rho, slot, a, grad_rho)
+        wp.atomic_add(sums.grad_v, slot, a, grad_v)
+        wp.atomic_max(written_end, slot, last_b + 1)
 
-    return shift_particles
+    return shifting_sums
+
+
+@wp.kernel
+def apply_shift(sums: ShiftingSums, row_first: wp.array(dtype=int), written_end: wp.array(dtype=int),
+                cs: CellOrderedSet, h: float, coefficient: float, dt: float,
+                x: wp.array(dtype=wp.vec2), v: wp.array(dtype=wp.vec2), rho: wp.array(dtype=float)):
+    """Eq. (1)-(3) from the rows of the slices (read and cleared as the rates' are, rows_reaching),
+    onto the state (`x`, `v`, `rho`, in the state's order)."""
+    j = wp.tid()
+    first, own = rows_reaching(j, row_first, written_end, sums.div_r.shape[1])
+    gradient = wp.vec2(0.0, 0.0)
+    inward = wp.vec2(0.0, 0.0)
+    div_r = float(0.0)
+    grad_rho = wp.vec2(0.0, 0.0)
+    grad_v = wp.mat22(0.0)
+    for row in range(first, own + 1):
+        gradient += sums.gradient[row, j]
+        inward += sums.inward[row, j]
+        div_r += sums.div_r[row, j]
+        grad_rho += sums.grad_rho[row, j]
+        grad_v += sums.grad_v[row, j]
+        sums.gradient[row, j] = wp.vec2(0.0, 0.0)
+        sums.inward[row, j] = wp.vec2(0.0, 0.0)
+        sums.div_r[row, j] = 0.0
+        sums.grad_rho[row, j] = wp.vec2(0.0, 0.0)
+        sums.grad_v[row, j] = wp.mat22(0.0)
+    shift = -(coefficient * h * wp.length(cs.v[j]) * dt) * gradient
+    if div_r < FREE_SURFACE_DIV_R:
+        inward_length = wp.length(inward)
+        if inward_length > 0.0:
+            n = inward / inward_length
+            shift = shift - wp.dot(shift, n) * n
+    i = cs.index[j]
+    x[i] = x[i] + shift
+    rho[i] = rho[i] + wp.dot(grad_rho, shift)
+    v[i] = v[i] + grad_v * shift

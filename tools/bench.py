@@ -325,9 +325,7 @@ def speed_ratios(table: list[dict]) -> list[dict]:
         mine, theirs = (str(x.get("wall_s_rounds") or "").split() for x in (r, b))
         if len(mine) > 1 and len(mine) == len(theirs):
             steps = float(b["steps"]) / float(r["steps"])  # the same particles: speed ratio = wall ratio / steps ratio
-            rounds = sorted(float(w_b) / float(w_r) / steps for w_r, w_b in zip(mine, theirs))
-            row["speed_ratio"] = round(rounds[(len(rounds) - 1) // 2] if len(rounds) % 2 else
-                                       0.5 * (rounds[len(rounds) // 2 - 1] + rounds[len(rounds) // 2]), 2)
+            row["speed_ratio"] = round(_median([float(w_b) / float(w_r) / steps for w_r, w_b in zip(mine, theirs)]), 2)
             row["speed_ratio_rounds"] = " ".join(f"{x:.2f}" for x in
                                                  (float(w_b) / float(w_r) / steps for w_r, w_b in zip(mine, theirs)))
         out.append(row)
@@ -369,11 +367,25 @@ def slamming_pressure_over_extras(table: list[dict]) -> list[dict]:
     for (version, setting), r in sorted(best.items()):
         row = {"version": version, "setting": setting, "cheapest_run": f"{r['resolution']} /m {r['extra']}".strip(),
                "wall_min": round(float(r["wall_s"]) / 60, 2), "P2_kPa": r["P2_kPa"], "P2_err": r["P2_err"],
-               "baseline_wall_over_wall": ""}
+               "baseline_wall_over_wall": "", "ratio_rounds": ""}
         if len(baseline) == 1 and version == "this checkout":
-            row["baseline_wall_over_wall"] = round(float(baseline[0]["wall_s"]) / float(r["wall_s"]), 2)
+            b = baseline[0]
+            mine, theirs = (str(x.get("wall_s_rounds") or "").split() for x in (r, b))
+            if (r["resolution"], r["extra"]) == (b["resolution"], b["extra"]) and len(mine) > 1 and len(mine) == len(theirs):
+                # the same run in the same rounds: the median of the rounds' own ratios, as speed_ratios
+                ratios = sorted(float(w_b) / float(w_r) for w_r, w_b in zip(mine, theirs))
+                row["baseline_wall_over_wall"] = round(_median(ratios), 2)
+                row["ratio_rounds"] = " ".join(f"{x:.2f}" for x in (float(w_b) / float(w_r) for w_r, w_b in zip(mine, theirs)))
+            else:
+                row["baseline_wall_over_wall"] = round(float(b["wall_s"]) / float(r["wall_s"]), 2)
         out.append(row)
     return out
+
+
+def _median(values: list[float]) -> float:
+    values = sorted(values)
+    k = len(values) // 2
+    return values[k] if len(values) % 2 else 0.5 * (values[k - 1] + values[k])
 
 
 def _markdown(rows: list[dict], columns: list[str] | None = None) -> str:

@@ -57,8 +57,8 @@ class Solver:
         self.mls_kernel = mls.mls_density_kernel(sm)
         self.has_shifting = model.scene.numerics.shifting > 0.0
         if self.has_shifting:
-            self.shifting_kernel = shifting.shifting_kernel(sm)
-            self.w_at_dx = float(sm.w(model.dx, model.h))  # the anti-clumping reference W(dx)
+            self.shifting_sums_kernel = shifting.shifting_sums_kernel(sm)
+            self.inv_w_at_dx = 1.0 / float(sm.w(model.dx, model.h))  # the anti-clumping reference 1 / W(dx)
 
         self.walls = Walls.of(model)
         self.launch = LaunchCache(dev)
@@ -88,6 +88,9 @@ class Solver:
         self.body_force_rows = wp.zeros((rows, self.body_force.shape[0]), dtype=wp.vec2, device=dev)
         self.wall_force_rows = wp.zeros((rows, self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
+        if self.has_shifting:
+            self.shifting_sums = shifting.shifting_sums(rows, n, dev)
+            self.shift_written_end = wp.zeros(rows, dtype=int, device=dev)
         self.rho_scratch = wp.zeros(n, dtype=float, device=dev)
         self.used_shepard = wp.zeros(n, dtype=int, device=dev)
         self.health_counts = wp.zeros(3, dtype=int, device=dev)
@@ -130,7 +133,7 @@ class Solver:
                   self.drho_rows, self.acc_rows, self.mu_rows, self.written_end, self.body_force_rows, self.body_faces,
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
         self._launch_sliced(self.rates_kernel, inputs, slot=True)
-        self.launch(rates.running_max, 1, [self.written_end])
+        self.launch(reduce.running_max, 1, [self.written_end])
         # one thread: split over two, this pass (bound by memory traffic) was not faster
         self.dt_min.fill_(1.0e30)
         self.launch(rates.sum_rate_rows, self.n_fluid,
@@ -181,9 +184,15 @@ class Solver:
         corrector's half step (predictor-corrector) or the step's start (Verlet), so no extra
         neighbour build is needed."""
         m = self.model
-        self._launch_sliced(self.shifting_kernel,
-                            [self.neighbours.cell_ordered, m.h, m.radius, self.w_at_dx, m.scene.numerics.shifting,
-                             dt, x, v, rho])
+        cell_ordered = self.neighbours.cell_ordered
+        self.shift_written_end.zero_()  # the rows themselves are cleared by apply_shift
+        self._launch_sliced(self.shifting_sums_kernel,
+                            [cell_ordered, m.h, m.radius, self.inv_w_at_dx, self.shifting_sums, self.shift_written_end],
+                            slot=True)
+        self.launch(reduce.running_max, 1, [self.shift_written_end], key="shifting")
+        self.launch(shifting.apply_shift, self.n_fluid,
+                    [self.shifting_sums, self.row_first, self.shift_written_end, cell_ordered, m.h,
+                     m.scene.numerics.shifting, dt, x, v, rho])
 
     def enforce_impermeability(self, x: wp.array, v: wp.array, body: BodyState | None = None) -> None:
         """Mirror back any particle that ended a step behind a tank wall or inside a body

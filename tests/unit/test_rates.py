@@ -6,7 +6,8 @@ import warp as wp
 from warpsph.bodies import empty_faces
 from warpsph.initial import lattice, tait_b
 from warpsph.kernels.eos import TaitEOS, tait_pressure  # noqa: F401
-from warpsph.kernels.rates import continuity_momentum_kernel, running_max, sum_rate_rows
+from warpsph.kernels.rates import continuity_momentum_kernel, sum_rate_rows
+from warpsph.kernels.reduce import running_max
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
 from sph_fixtures import in_cell_order, neighbour_set
 

@@ -4,8 +4,10 @@ import pytest
 import warp as wp
 
 from warpsph.initial import lattice
-from warpsph.kernels.shifting import shifting_kernel
+from warpsph.kernels.reduce import running_max
+from warpsph.kernels.shifting import apply_shift, shifting_sums, shifting_sums_kernel
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
+from warpsph.launches import slices
 from sph_fixtures import in_cell_order, neighbour_set
 
 DX = 0.01
@@ -16,8 +18,23 @@ DT = 1.0e-4
 STEP_SCALE = 2.0 * H * SPEED * DT / DX
 
 
+def _shift_in_slices(sm, cs, n_fluid, radius, coefficient, x, v, rho, parts=3):
+    """The solver's shifting launches (Solver.shift_particles) over `parts` slices of the fluid,
+    so that pairs across slices pass their shares through the rows, onto the state arrays."""
+    ranges = slices(n_fluid, parts)
+    sums = shifting_sums(len(ranges), n_fluid, "cpu")
+    written_end = wp.zeros(len(ranges), dtype=int)
+    for k, (first, count) in enumerate(ranges):
+        wp.launch(shifting_sums_kernel(sm), dim=count,
+                  inputs=[cs, H, radius, 1.0 / float(sm.w(DX, H)), sums, written_end, k, first])
+    wp.launch(running_max, dim=1, inputs=[written_end])
+    row_first = wp.array([first for first, _ in ranges], dtype=int)
+    wp.launch(apply_shift, dim=n_fluid, inputs=[sums, row_first, written_end, cs, H, coefficient, DT, x, v, rho])
+    assert not any(np.any(getattr(sums, f).numpy()) for f in ("gradient", "inward", "div_r", "grad_rho", "grad_v"))
+
+
 def _shift_state(x, v, rho=None, coefficient=2.0, name="gaussian"):
-    """Position, velocity and density of each particle after the shifting kernel (same volume
+    """Position, velocity and density of each particle after the shifting kernels (same volume
     dx^2 for every particle)."""
     sm = SMOOTHING_FUNCTIONS[name]
     radius = sm.support * H
@@ -26,9 +43,7 @@ def _shift_state(x, v, rho=None, coefficient=2.0, name="gaussian"):
     out_x = wp.array(np.asarray(x, dtype=np.float32), dtype=wp.vec2)
     out_v = wp.array(np.asarray(v, dtype=np.float32), dtype=wp.vec2)
     out_rho = wp.array(np.asarray(rho, dtype=np.float32), dtype=float)
-    wp.launch(shifting_kernel(sm), dim=len(x),
-              inputs=[in_cell_order(nb, x, radius), H, radius, float(sm.w(DX, H)), coefficient, DT, out_x, out_v,
-                      out_rho, 0])
+    _shift_in_slices(sm, in_cell_order(nb, x, radius), len(x), radius, coefficient, out_x, out_v, out_rho)
     return (out_x.numpy().astype(np.float64), out_v.numpy().astype(np.float64),
             out_rho.numpy().astype(np.float64))
 
@@ -152,9 +167,11 @@ def _reference_shift(x, v, rho, m, n_fluid, coefficient, radius, w_dx):
 def test_the_kernel_sums_eq_1_to_3_over_the_fluid_and_the_ghosts():
     """The shifting kernel against a float64 brute-force sum of eq. (1)-(3) over a jittered block
     with a free surface, random velocities and densities, and a layer of ghosts under its floor
-    (the set in cell order holds them after the fluid, as the solver's does). Catches a neighbour
-    run left out (the ghosts', or a row), a result written to the wrong particle (cell order
-    against state order) and the free-surface rule applied to the wrong side of its threshold."""
+    (the set in cell order holds them after the fluid, as the solver's does), in five slices whose
+    pairs across slices pass their shares through the rows. Catches a neighbour run left out (the
+    ghosts', or a row), a share with a wrong sign or left out, a result written to the wrong
+    particle (cell order against state order) and the free-surface rule applied to the wrong side
+    of its threshold."""
     rng = np.random.default_rng(7)
     fluid = _block(width=0.2, height=0.12) + [0.0, 0.5 * DX]
     fluid = fluid + rng.uniform(-0.2, 0.2, fluid.shape) * DX
@@ -170,7 +187,7 @@ def test_the_kernel_sums_eq_1_to_3_over_the_fluid_and_the_ghosts():
     cs = in_cell_order(nb, x, radius, n_fluid=n_fluid)
     state = [wp.array(np.asarray(a[:n_fluid], dtype=np.float32), dtype=t) for a, t in
              ((x, wp.vec2), (v, wp.vec2), (rho, float))]
-    wp.launch(shifting_kernel(sm), dim=n_fluid, inputs=[cs, H, radius, w_dx, coefficient, DT, *state, 0])
+    _shift_in_slices(sm, cs, n_fluid, radius, coefficient, *state, parts=5)
     got_x, got_v, got_rho = (a.numpy().astype(np.float64) for a in state)
     want_x, want_v, want_rho, div = _reference_shift(x.astype(np.float32).astype(np.float64), v, rho, m, n_fluid,
                                                      coefficient, radius, w_dx)
