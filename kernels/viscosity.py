@@ -11,8 +11,10 @@ pressure and artificial-viscosity terms need. For a no-slip wall this term repla
 velocity that makes u vanish on the wall, u_g = -u_a for the parent a (Morris et al. 1997 with
 the ghost as far behind the wall as the parent is in front), recovered from the stored free-slip
 velocity by undoing each mirror the ghost lies behind: a corner ghost (behind two no-slip walls)
-gets +u_a. A wall flagged free-slip (the symmetry plane) keeps its mirror. Body ghosts are not
-included: the scene schema refuses viscosity with bodies.
+gets +u_a. A wall flagged free-slip (the symmetry plane) keeps its mirror. With
+tank.ghost_velocity = "no_slip" the ghosts carry that velocity already (kernels/ghosts.py) and the
+term, built with no_slip=False, reads them as they are. Body ghosts are not included: the scene
+schema refuses viscosity with bodies.
 """
 import functools
 

@@ -92,7 +92,7 @@ def main(argv=None):
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        for integrator in ("verlet", "predictor_corrector"):
+        for integrator in ("pec", "predictor_corrector"):  # Verlet is unstable over the no-slip ghosts
             for threads in (1, 2):
                 scene = scene_from_dict(peer_scene(args.dx, args.t_end, threads, integrator))
                 res = run(scene, work / f"w_{integrator}_{threads}", progress=False, usd=False)

@@ -666,6 +666,10 @@ def validate_scene(scene: Scene) -> None:
         raise SceneError(f"scene field 'bodies': duplicate body names {body_names}")
     if t.symmetric and "left" not in t.walls:
         raise SceneError("scene field 'tank.symmetric': the symmetry plane is the left wall; add 'left' to tank.walls")
+    if t.ghost_velocity == "no_slip" and scene.numerics.integrator == "verlet":
+        raise SceneError("scene field 'tank.ghost_velocity': 'no_slip' with numerics.integrator = 'verlet' is unstable "
+                         "(PySPH's dam break: the time step collapses and the run blows up, docs/report.md); "
+                         "allowed with verlet: 'mirror'; or choose the integrator 'pec' or 'predictor_corrector'")
     if t.no_slip and t.ghost_velocity == "no_slip":
         raise SceneError("scene field 'tank.no_slip': with tank.ghost_velocity = 'no_slip' every term, the laminar "
                          "viscosity included, already sees the walls at rest; set tank.no_slip = false")

@@ -128,7 +128,7 @@ def test_no_slip_ghosts_carry_the_velocity_that_vanishes_on_the_wall(symmetric):
         st, pipe = sim.state, sim.solver.neighbours
         st.v.fill_(wp.vec2(U, V))
         pipe.build(st.x, st.v, st.rho)
-        n, k = sim.model.n_fluid, slice(sim.model.n_fluid, sim.model.n_fluid + pipe.n_ghost)
+        k = slice(sim.model.n_fluid, sim.model.n_fluid + pipe.n_ghost)
         xg, vg = pipe.nb.x.numpy()[k, :2], pipe.nb.v.numpy()[k]
         L = sim.scene.tank.length
         behind_left, behind_right, below = xg[:, 0] < 0.0, xg[:, 0] > L, xg[:, 1] < 0.0

@@ -104,6 +104,8 @@ def test_no_slip_needs_a_viscosity_and_viscosity_no_body():
         scene_from_dict(tank_dict(tank__no_slip=True))
     with pytest.raises(SceneError, match="scene field 'tank.no_slip': with tank.ghost_velocity = 'no_slip'"):
         scene_from_dict(tank_dict(tank__no_slip=True, fluid__viscosity=NU, tank__ghost_velocity="no_slip"))
+    with pytest.raises(SceneError, match="scene field 'tank.ghost_velocity': 'no_slip' with numerics.integrator = 'verlet'"):
+        scene_from_dict(tank_dict(tank__ghost_velocity="no_slip", numerics__integrator="verlet"))
     d = tank_dict(fluid__viscosity=1e-6)
     d["bodies"] = [{"name": "w", "shape": "wedge", "position": [0.5, 0.55]}]
     with pytest.raises(SceneError, match="fluid.viscosity"):

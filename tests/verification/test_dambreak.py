@@ -70,3 +70,31 @@ def test_validate_dambreak_reports_both_sensor_placements(tmp_path):
     assert top["first_impact_tstar"] is not None and nominal["first_impact_tstar"] is not None
     assert top["first_impact_tstar"] <= nominal["first_impact_tstar"]
     assert set(metrics["sensor_top_at_016"]["plateau_mean_Pstar"]) == {"buchner2002", "zhou1999"}
+
+
+def test_no_slip_ghosts_keep_pysph_s_dam_break_stable_through_the_far_wall_impact(tmp_path):
+    """PySPH's dam break (tools/bench_peer.py: a 1 x 2 m column in a 4 m tank, alpha 0.1) at dx
+    0.06 m over no-slip ghosts, to 1 s: the surge runs along the floor that brakes it and hits the
+    far wall at about 0.65 s. With pec (the fast profile) the run neither blows up nor lets its
+    time step collapse: measured, the step stays above 0.43 of the first (3 157 steps); with
+    Verlet, which the scene schema refuses with no-slip ghosts since, it fell to 0.024 of it after
+    0.86 s and the run blew up. The bound, a quarter, catches such a collapse."""
+    from warpsph.config import scene_from_dict
+    from warpsph.io.hdf5 import read_probes
+    from warpsph.runner import run
+
+    scene = scene_from_dict({
+        "name": "pysph_dam_break_2d",
+        "tank": {"length": 4.0, "height": 4.0, "walls": ["left", "right", "floor"], "ghost_velocity": "no_slip"},
+        "fluid": {"width": 1.0, "depth": 2.0, "sound_speed": 10 * np.sqrt(2 * 9.81 * 2.0), "initial_pressure": "dam_break"},
+        "numerics": {"resolution": 1 / 0.06, "alpha": 0.1, "profile": "fast"},
+        "run": {"t_end": 1.0, "probe_every": 10, "output_interval": 0.5, "frame_rate": 0},
+        "probes": [{"name": "front_x", "kind": "front"}],
+    })
+    result = run(scene, tmp_path / "run", progress=False, usd=False)
+    probes = read_probes(result.out_dir / "run.h5")["probes"]
+    t = probes["time"]
+    dt = np.diff(t)[:-1] / 10  # ten steps a sample (the last sample may end a shorter step)
+    print(f"{result.steps} steps, time step from {dt[0]:.3g} down to {dt.min():.3g} s")
+    assert t[-1] > 0.99 and probes["front_x"].max() > 3.9  # it ran through the impact on the far wall
+    assert dt.min() > 0.25 * dt[0], f"the time step collapsed to {dt.min() / dt[0]:.3f} of the first"
