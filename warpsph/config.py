@@ -667,6 +667,8 @@ def validate_scene(scene: Scene) -> None:
     if t.symmetric and "left" not in t.walls:
         raise SceneError("scene field 'tank.symmetric': the symmetry plane is the left wall; add 'left' to tank.walls")
     if t.ghost_velocity == "no_slip" and scene.numerics.integrator == "verlet":
+        # the walls then brake each particle through its own velocity (du/dt = -k u), and Verlet's centred
+        # velocity step v(n+1) = v(n-1) + 2 dt a(n) amplifies a damping term: measured, the run blows up
         raise SceneError("scene field 'tank.ghost_velocity': 'no_slip' with numerics.integrator = 'verlet' is unstable "
                          "(PySPH's dam break: the time step collapses and the run blows up, docs/report.md); "
                          "allowed with verlet: 'mirror'; or choose the integrator 'pec' or 'predictor_corrector'")
