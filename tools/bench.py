@@ -322,12 +322,11 @@ def speed_ratios(table: list[dict]) -> list[dict]:
                "baseline": b["version"],
                "speed_ratio": round(float(r["particle_steps_per_s"]) / float(b["particle_steps_per_s"]), 2),
                "wall_ratio": round(float(b["wall_s"]) / float(r["wall_s"]), 2), "speed_ratio_rounds": ""}
-        mine, theirs = (str(x.get("wall_s_rounds") or "").split() for x in (r, b))
-        if len(mine) > 1 and len(mine) == len(theirs):
-            steps = float(b["steps"]) / float(r["steps"])  # the same particles: speed ratio = wall ratio / steps ratio
-            row["speed_ratio"] = round(_median([float(w_b) / float(w_r) / steps for w_r, w_b in zip(mine, theirs)]), 2)
-            row["speed_ratio_rounds"] = " ".join(f"{x:.2f}" for x in
-                                                 (float(w_b) / float(w_r) / steps for w_r, w_b in zip(mine, theirs)))
+        steps = float(b["steps"]) / float(r["steps"])  # the same particles: speed ratio = wall ratio / steps ratio
+        rounds = _round_ratios(r, b, steps)
+        if rounds:
+            row["speed_ratio"] = round(_median(rounds), 2)
+            row["speed_ratio_rounds"] = " ".join(f"{x:.2f}" for x in rounds)
         out.append(row)
     return out
 
@@ -370,16 +369,24 @@ def slamming_pressure_over_extras(table: list[dict]) -> list[dict]:
                "baseline_wall_over_wall": "", "ratio_rounds": ""}
         if len(baseline) == 1 and version == "this checkout":
             b = baseline[0]
-            mine, theirs = (str(x.get("wall_s_rounds") or "").split() for x in (r, b))
-            if (r["resolution"], r["extra"]) == (b["resolution"], b["extra"]) and len(mine) > 1 and len(mine) == len(theirs):
-                # the same run in the same rounds: the median of the rounds' own ratios, as speed_ratios
-                ratios = sorted(float(w_b) / float(w_r) for w_r, w_b in zip(mine, theirs))
-                row["baseline_wall_over_wall"] = round(_median(ratios), 2)
-                row["ratio_rounds"] = " ".join(f"{x:.2f}" for x in (float(w_b) / float(w_r) for w_r, w_b in zip(mine, theirs)))
+            # the same run in the same rounds: the median of the rounds' own ratios, as speed_ratios
+            rounds = _round_ratios(r, b) if (r["resolution"], r["extra"]) == (b["resolution"], b["extra"]) else None
+            if rounds:
+                row["baseline_wall_over_wall"] = round(_median(rounds), 2)
+                row["ratio_rounds"] = " ".join(f"{x:.2f}" for x in rounds)
             else:
                 row["baseline_wall_over_wall"] = round(float(b["wall_s"]) / float(r["wall_s"]), 2)
         out.append(row)
     return out
+
+
+def _round_ratios(row: dict, base: dict, scale: float = 1.0) -> list[float] | None:
+    """Each round's baseline wall time over the row's, divided by `scale`, in round order, where
+    both rows list the same number (more than one) of rounds (--repeat); else None."""
+    mine, theirs = (str(x.get("wall_s_rounds") or "").split() for x in (row, base))
+    if len(mine) < 2 or len(mine) != len(theirs):
+        return None
+    return [float(w_b) / float(w_r) / scale for w_r, w_b in zip(mine, theirs)]
 
 
 def _median(values: list[float]) -> float:
