@@ -72,6 +72,16 @@ def row_run(cs: CellOrderedSet, ghosts: int, row: int, ix: int):
     return cs.start[base + x0], cs.start[base + x1 + 1]
 
 
+@wp.func
+def row_run_after(cs: CellOrderedSet, ghosts: int, row: int, ix: int, a: int):
+    """row_run for the passes that evaluate a fluid pair once, by its lower position (the other
+    particle's share going into a row): the fluid of the run after position a, and every ghost."""
+    run_first, run_end = row_run(cs, ghosts, row, ix)
+    if ghosts == 0:
+        run_first = wp.max(run_first, a + 1)
+    return run_first, run_end
+
+
 @wp.kernel
 def cell_keys(nb: NeighbourSet, cs: CellOrderedSet, n_fluid: int, keys: wp.array(dtype=int)):
     """The bucket of each particle of the set: its cell, offset by n_cells for a ghost."""

@@ -40,7 +40,7 @@ import functools
 import warp as wp
 
 from .bodies import BodyFaces
-from .cells import CellOrderedSet, cell_of, reach_rows, row_run
+from .cells import CellOrderedSet, cell_of, reach_rows, row_run_after
 from .eos import TaitEOS
 from .reduce import rows_reaching
 
@@ -92,9 +92,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         row_first, row_end = reach_rows(cs, iy)
         for ghosts in range(2):  # the fluid's runs, then the ghosts'
             for row in range(row_first, row_end):
-                run_first, run_end = row_run(cs, ghosts, row, ix)
-                if ghosts == 0:
-                    run_first = wp.max(run_first, a + 1)  # a fluid pair once, by its lower position
+                run_first, run_end = row_run_after(cs, ghosts, row, ix, a)  # a fluid pair once
                 for b in range(run_first, run_end):
                     r_ab = xa - cs.x[b]
                     r2 = wp.dot(r_ab, r_ab)
