@@ -5,7 +5,7 @@ import math
 import warp as wp
 
 from .cells import CellOrderedSet, cell_of, reach_rows, row_run
-from .neighbours import OWNER_FLUID, NeighbourSet, planar
+from .neighbours import planar
 
 # Below this kernel coverage sum_b V_b W_ab a probe point is taken as dry (atmospheric, P = 0): a
 # point in the air within a kernel radius of the water would otherwise get the water's pressure.
@@ -82,7 +82,7 @@ def wave_gauge_height(
 
 @wp.kernel
 def connected_extreme(
-    nb: NeighbourSet,
+    cs: CellOrderedSet,
     box_lo: wp.vec2,
     box_hi: wp.vec2,
     axis: int,
@@ -91,17 +91,20 @@ def connected_extreme(
 ):
     """Largest coordinate `axis` of the fluid particles inside a box that have at least one fluid
     neighbour within `connect_radius` (surge front on the floor, residual column at a wall):
-    isolated droplets do not count."""
+    isolated droplets do not count. Launched over the fluid's positions in cell order
+    (kernels/cells.py), so a sample needs no HashGrid; `connect_radius` must not exceed the
+    support radius the set was ordered for."""
     a = wp.tid()
-    xa = nb.x[a]
+    xa = cs.x[a]
     if xa[0] < box_lo[0] or xa[0] > box_hi[0] or xa[1] < box_lo[1] or xa[1] > box_hi[1]:
         return
     r2max = connect_radius * connect_radius
-    b = int(0)
-    query = wp.hash_grid_query(nb.grid, xa, connect_radius)
-    while wp.hash_grid_query_next(query, b):
-        if b != a and nb.owner[b] == OWNER_FLUID:
-            d = xa - nb.x[b]
-            if wp.dot(d, d) < r2max:
+    ix, iy = cell_of(cs, xa)
+    row_first, row_end = reach_rows(cs, iy)
+    for row in range(row_first, row_end):
+        run_first, run_end = row_run(cs, 0, row, ix)  # the fluid's run of the row
+        for b in range(run_first, run_end):
+            d = xa - cs.x[b]
+            if b != a and wp.dot(d, d) < r2max:
                 wp.atomic_max(extreme, 0, xa[axis])
                 return

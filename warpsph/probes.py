@@ -79,10 +79,10 @@ class ProbeSet:
             for k, (i, _x) in enumerate(self._gauges):
                 out[i] = values[k]
         for i, kind in self._extremes:
-            out[i] = self._extreme(neighbours.nb, solver.n_fluid, kind)
+            out[i] = self._extreme(neighbours.cell_ordered, solver.n_fluid, kind)
         return out
 
-    def _extreme(self, nb, n_fluid: int, kind: str) -> float:
+    def _extreme(self, cs, n_fluid: int, kind: str) -> float:
         m = self.model
         band = m.radius  # a floor (or wall) band one support radius thick
         big = 1.0e30
@@ -91,8 +91,8 @@ class ProbeSet:
         else:  # column_height: the highest water at the left wall
             lo, hi, axis = wp.vec2(-big, -big), wp.vec2(band, big), 1
         self._extreme_out.fill_(-big)
-        wp.launch(probe_kernels.connected_extreme, dim=n_fluid,
-                  inputs=[nb, lo, hi, axis, 1.5 * m.dx, self._extreme_out], device=m.device)
+        self.launch(probe_kernels.connected_extreme, n_fluid, [cs, lo, hi, axis, 1.5 * m.dx, self._extreme_out],
+                    key=kind)
         value = float(self._extreme_out.numpy()[0])
         # a particle centre sits dx/2 inside the edge of the water it represents
         return value + 0.5 * m.dx if value > -big else float("nan")
