@@ -30,7 +30,7 @@ Each fluid-fluid pair is evaluated once, by the lower position a < b: every term
 antisymmetric in (a, b) (grad_b W_ba = -grad_a W_ab, Pi_ab = Pi_ba, |mu_ab| = |mu_ba|,
 psi_ba = -psi_ab), so b gets its share with the mass m_a, which halves the arithmetic of the
 pair loop. A pair with a ghost is evaluated by its fluid particle alone. The rates therefore
-go into rows too (`drho_rows`, `acc_rows`, `mu_rows`: b may lie in another thread's slice),
+go into rows too (`drho_rows`, `acc_rows`: b may lie in another thread's slice),
 which `sum_rate_rows` adds up (and adds gravity to) after the launch; `written_end` records how
 far each row was written. On CUDA there is one row and
 the atomics do the work.
@@ -62,7 +62,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         gravity: wp.vec2,
         drho_rows: wp.array2d(dtype=float),
         acc_rows: wp.array2d(dtype=wp.vec2),
-        mu_rows: wp.array2d(dtype=float),
+        signal_speed: wp.array(dtype=float),
         written_end: wp.array(dtype=int),
         body_force: wp.array2d(dtype=wp.vec2),
         faces: BodyFaces,
@@ -86,7 +86,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         diffusion_sum = float(0.0)
         hydrostatic_drho = eos.rho0 / (eos.c0 * eos.c0)
         acc = wp.vec2(0.0, 0.0)
-        mu_abs_max = float(0.0)
+        signal = c_a  # the largest c + |mu_ab| this particle's pairs reach (the time step's limit)
         last_b = a  # the last position this particle writes in its rows
         ix, iy = cell_of(cs, xa)
         row_first, row_end = reach_rows(cs, iy)
@@ -111,7 +111,6 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                         ur = wp.dot(u_ab, r_ab)
                         mu = h * ur / (r2 + eps_h2)
                         mu_abs = wp.abs(mu)
-                        mu_abs_max = wp.max(mu_abs_max, mu_abs)
                         coef = pa_term + cs.p_over_rho2[b]
                         if wp.static(viscosity):
                             # eq. 12 acts on approaching pairs only (u_ab . r_ab < 0, i.e. mu < 0). With
@@ -129,25 +128,29 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                                 drho_b -= diffusion_scale * (m_a / rho_a) * diffusion_ab
                             wp.atomic_add(drho_rows, slot, b, drho_b)
                             wp.atomic_add(acc_rows, slot, b, m_a * force_ab)
-                            wp.atomic_max(mu_rows, slot, b, mu_abs)
+                            # b's limit, c_b + |mu_ab|, is taken here: the step needs only the smallest
+                            # limit of all, so no row has to carry it to b
+                            signal = wp.max(signal, wp.max(c_a, cs.c[b]) + mu_abs)
                             last_b = wp.max(last_b, b)
-                        elif wp.static(body_coupling):
-                            k = cs.owner[b]
-                            if k >= 0:
-                                # Newton's third law: the body gets the opposite of what its ghost gives a,
-                                # transmitted where the pair's midpoint projects onto the ghost's face
-                                f_ab = -m_a * m_b * force_ab
-                                wp.atomic_sub(body_force, slot, k, f_ab)
-                                f = cs.face[b]
-                                mid = 0.5 * (xa + cs.x[b])
-                                s = wp.dot(mid - (body_pos[k] + faces.p0[f]), faces.tangent[f])
-                                i = wp.clamp(int(wp.floor(s / faces.bin_width)), 0, faces.bin_count[f] - 1)
-                                wp.atomic_sub(wall_force, slot, faces.bin_first[f] + i, f_ab)
+                        else:
+                            signal = wp.max(signal, c_a + mu_abs)  # a ghost has no time step of its own
+                            if wp.static(body_coupling):
+                                k = cs.owner[b]
+                                if k >= 0:
+                                    # Newton's third law: the body gets the opposite of what its ghost gives a,
+                                    # transmitted where the pair's midpoint projects onto the ghost's face
+                                    f_ab = -m_a * m_b * force_ab
+                                    wp.atomic_sub(body_force, slot, k, f_ab)
+                                    f = cs.face[b]
+                                    mid = 0.5 * (xa + cs.x[b])
+                                    s = wp.dot(mid - (body_pos[k] + faces.p0[f]), faces.tangent[f])
+                                    i = wp.clamp(int(wp.floor(s / faces.bin_width)), 0, faces.bin_count[f] - 1)
+                                    wp.atomic_sub(wall_force, slot, faces.bin_first[f] + i, f_ab)
         if wp.static(diffusion):
             drho += diffusion_scale * diffusion_sum
         wp.atomic_add(drho_rows, slot, a, drho)
         wp.atomic_add(acc_rows, slot, a, acc)
-        wp.atomic_max(mu_rows, slot, a, mu_abs_max)
+        signal_speed[a] = signal
         wp.atomic_max(written_end, slot, last_b + 1)
 
     return continuity_momentum
@@ -157,16 +160,14 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
 def sum_rate_rows(
     drho_rows: wp.array2d(dtype=float),
     acc_rows: wp.array2d(dtype=wp.vec2),
-    mu_rows: wp.array2d(dtype=float),
     row_first: wp.array(dtype=int),
     written_end: wp.array(dtype=int),
     index: wp.array(dtype=int),
     gravity: wp.vec2,
-    sound_speed: wp.array(dtype=float),
+    signal_speed: wp.array(dtype=float),
     h: float,
     drho_dt: wp.array(dtype=float),
     accel: wp.array(dtype=wp.vec2),
-    mu_max: wp.array(dtype=float),
     dt_min: wp.array(dtype=float),
 ):
     """The rates of each fluid particle from the rows of the slices (eq. 8, eq. 11 + g), from cell
@@ -179,26 +180,24 @@ def sum_rate_rows(
     With the rates complete, the limit of the adaptive time step is taken here too (no pass of
     its own): dt_min[0] = min over particles of the force criterion sqrt(h/|f_a|) and the
     acoustic-viscous criterion h/(c_a + max_b |mu_ab|) (Monaghan & Kos 1999; the caller
-    multiplies by the CFL number), c_a the sound speed of the evaluated state (`sound_speed`, in
-    cell order). dt_min must be reset before the launch; its atomic minimum is safe in one CPU
-    launch, and on CUDA."""
+    multiplies by the CFL number), c_a the sound speed of the evaluated state. The rates pass
+    gives the second as `signal_speed` (in cell order): the largest c + |mu_ab| over the pairs a
+    particle evaluated, its own sound speed and its partner's, so the minimum over particles is
+    that of h/(c_a + max_b |mu_ab|), to the bit. dt_min must be reset before the launch; its
+    atomic minimum is safe in one CPU launch, and on CUDA."""
     j = wp.tid()
     first, own = rows_reaching(j, row_first, written_end, drho_rows.shape[1])
     drho = float(0.0)
     acc = wp.vec2(0.0, 0.0)
-    mu = float(0.0)
     for row in range(first, own + 1):
         drho += drho_rows[row, j]
         acc += acc_rows[row, j]
-        mu = wp.max(mu, mu_rows[row, j])
         drho_rows[row, j] = 0.0
         acc_rows[row, j] = wp.vec2(0.0, 0.0)
-        mu_rows[row, j] = 0.0
     i = index[j]
     drho_dt[i] = drho
     f_a = acc + gravity
     accel[i] = f_a
-    mu_max[i] = mu
     dt_force = wp.sqrt(h / wp.max(wp.length(f_a), 1.0e-12))
-    dt_cv = h / (sound_speed[j] + mu)
+    dt_cv = h / signal_speed[j]
     wp.atomic_min(dt_min, 0, wp.min(dt_force, dt_cv))

@@ -81,7 +81,7 @@ class PredictEvaluateCorrect(PredictorCorrector):
     def rate_arrays(self) -> dict:
         """The last evaluation's rates, which the next predictor uses (saved with a checkpoint)."""
         s = self.solver
-        arrays = {"rate_accel": s.accel, "rate_drho_dt": s.drho_dt, "rate_mu_max": s.mu_max, "rate_dt_min": s.dt_min}
+        arrays = {"rate_accel": s.accel, "rate_drho_dt": s.drho_dt, "rate_dt_min": s.dt_min}
         if s.has_bodies:
             arrays["rate_body_accel"] = s.body_accel
         return arrays

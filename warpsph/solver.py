@@ -77,12 +77,11 @@ class Solver:
 
         self.drho_dt = wp.zeros(n, dtype=float, device=dev)
         self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)
-        self.mu_max = wp.zeros(n, dtype=float, device=dev)
         self.body_force = wp.zeros(max(self.n_bodies, 1), dtype=wp.vec2, device=dev)
         rows = len(self.slices)
         self.drho_rows = wp.zeros((rows, n), dtype=float, device=dev)
         self.acc_rows = wp.zeros((rows, n), dtype=wp.vec2, device=dev)
-        self.mu_rows = wp.zeros((rows, n), dtype=float, device=dev)
+        self.signal_speed = wp.zeros(n, dtype=float, device=dev)  # in cell order (kernels/rates.py)
         self.row_first = wp.array([first for first, _ in self.slices], dtype=int, device=dev)
         self.written_end = wp.zeros(rows, dtype=int, device=dev)
         self.body_force_rows = wp.zeros((rows, self.body_force.shape[0]), dtype=wp.vec2, device=dev)
@@ -130,16 +129,15 @@ class Solver:
             self.wall_force_rows.zero_()
         cell_ordered = self.neighbours.cell_ordered
         inputs = [cell_ordered, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
-                  self.drho_rows, self.acc_rows, self.mu_rows, self.written_end, self.body_force_rows, self.body_faces,
+                  self.drho_rows, self.acc_rows, self.signal_speed, self.written_end, self.body_force_rows, self.body_faces,
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
         self._launch_sliced(self.rates_kernel, inputs, slot=True)
         self.launch(reduce.running_max, 1, [self.written_end])
         # one thread: split over two, this pass (bound by memory traffic) was not faster
         self.dt_min.fill_(1.0e30)
         self.launch(rates.sum_rate_rows, self.n_fluid,
-                    [self.drho_rows, self.acc_rows, self.mu_rows, self.row_first, self.written_end,
-                     cell_ordered.index, m.gravity, cell_ordered.c, m.h, self.drho_dt, self.accel, self.mu_max,
-                     self.dt_min])
+                    [self.drho_rows, self.acc_rows, self.row_first, self.written_end, cell_ordered.index, m.gravity,
+                     self.signal_speed, m.h, self.drho_dt, self.accel, self.dt_min])
         if self.has_bodies:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
                 self.launch(reduce.sum_rows, total.shape[0], [rows, total], key=id(total))

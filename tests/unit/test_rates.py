@@ -19,19 +19,20 @@ def _eos(c0=20.0):
 
 
 def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0,
-           slices=1, with_mu=False, cells_margin=1, with_dt=False):
+           slices=1, with_signal=False, cells_margin=1, with_dt=False):
     """The kernel as the solver runs it: on the set in cell order (`cells_margin`: spare cells
     of the grid around the points; negative: points beyond it), `slices` launches over
-    contiguous ranges, each adding to its own row, then the rows summed. `with_dt`: also the
-    time-step limit taken with the sum, and the sound speeds in the state's order."""
+    contiguous ranges, each adding to its own row, then the rows summed. `with_signal`: also each
+    particle's largest c + |mu_ab| over the pairs it evaluated; `with_dt`: that, the time-step
+    limit taken with the sum, and the sound speeds, all in the state's order."""
     radius = sm.support * h
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
     n = len(x)
     cs = in_cell_order(nb, x, radius, _eos(), cells_margin)
-    rows = [wp.zeros((slices, n), dtype=t) for t in (float, wp.vec2, float)]
+    rows = [wp.zeros((slices, n), dtype=t) for t in (float, wp.vec2)]
     drho = wp.zeros(n, dtype=float)
     acc = wp.zeros(n, dtype=wp.vec2)
-    mu = wp.zeros(n, dtype=float)
+    signal = wp.zeros(n, dtype=float)
     bf = wp.zeros((slices, 1), dtype=wp.vec2)
     kernel = continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0)
     edges = np.linspace(0, n, slices + 1).astype(int)
@@ -39,21 +40,24 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     written_end = wp.zeros(slices, dtype=int)
     for slot, (first, last) in enumerate(zip(edges[:-1], edges[1:])):
         wp.launch(kernel, dim=int(last - first),
-                  inputs=[cs, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), *rows, written_end, bf,
+                  inputs=[cs, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), *rows, signal, written_end, bf,
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((slices, 1), dtype=wp.vec2),
                           slot, int(first)])
     wp.launch(running_max, dim=1, inputs=[written_end])
     dt_min = wp.full(1, 1.0e30, dtype=float)
-    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, row_first, written_end, cs.index, wp.vec2(*gravity), cs.c, h,
-                                            drho, acc, mu, dt_min])
+    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, row_first, written_end, cs.index, wp.vec2(*gravity), signal, h,
+                                            drho, acc, dt_min])
     for r in rows:  # read rows are left cleared for the next pass
         assert not r.numpy().any()
     out = drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
+    order = cs.index.numpy()[:n]
+    signal_of = np.empty(n)
+    signal_of[order] = signal.numpy()[:n]
     if with_dt:
         c = np.empty(n)
-        c[cs.index.numpy()[:n]] = cs.c.numpy()[:n]
-        return (*out, mu.numpy().astype(np.float64), c, float(dt_min.numpy()[0]))
-    return (*out, mu.numpy().astype(np.float64)) if with_mu else out
+        c[order] = cs.c.numpy()[:n]
+        return (*out, signal_of, c, float(dt_min.numpy()[0]))
+    return (*out, signal_of) if with_signal else out
 
 
 def _disordered_fluid(seed: int, width: float, height: float, dx: float):
@@ -92,7 +96,16 @@ def _direct_rates(sm_w_grad, x, v, rho, m, p, h, alpha, beta, delta, c_of_rho, g
     if delta > 0:
         psi = (rho[:, None] - rho[None, :]) - e.rho0 / e.c0 ** 2 * (d @ np.asarray(gravity))
         drho += 2 * delta * h * e.c0 * ((m / rho)[None, :] * psi * (d * grad).sum(-1) / (r2 + eps * h * h)).sum(1)
-    return drho, acc, np.where(inside, np.abs(mu), 0.0).max(1)
+    return drho, acc, np.where(inside, np.abs(mu), 0.0)
+
+
+def _gaussian_dw(r, hh):  # dW/dr of paper eq. 4
+    return -2 * (r / hh) * np.exp(-(r / hh) ** 2) / (np.pi * hh ** 3 * (1 - 10 * np.exp(-9.0)))
+
+
+def _c_of_rho(rr):  # the Tait sound speed, c0 (rho / rho0)^((gamma - 1) / 2)
+    e = _eos()
+    return e.c0 * (rr / e.rho0) ** ((e.gamma - 1) / 2)
 
 
 @pytest.mark.parametrize("slices, delta, cells_margin", [(1, 0.0, 1), (3, 0.0, 1), (1, 0.1, 1), (3, 0.1, 1),
@@ -109,20 +122,19 @@ def test_each_pair_once_equals_the_sum_over_every_pair(slices, delta, cells_marg
     dx = 0.02
     x, v, rho, p, m = _disordered_fluid(7, 0.3, 0.2, dx)
     h, g = 1.33 * dx, (0.0, -9.81)
-    drho, acc, mu = _rates(sm, x, v, rho, m, p, h, gravity=g, delta=delta, slices=slices, with_mu=True,
-                           cells_margin=cells_margin)
-    e = _eos()
-
-    def gaussian_dw(r, hh):  # dW/dr of paper eq. 4
-        return -2 * (r / hh) * np.exp(-(r / hh) ** 2) / (np.pi * hh ** 3 * (1 - 10 * np.exp(-9.0)))
-
-    def c_of_rho(rr):
-        return e.c0 * (rr / e.rho0) ** ((e.gamma - 1) / 2)
-
-    ref_drho, ref_acc, ref_mu = _direct_rates(gaussian_dw, x, v, rho, m, p, h, 0.1, 0.2, delta, c_of_rho, g)
+    drho, acc, signal = _rates(sm, x, v, rho, m, p, h, gravity=g, delta=delta, slices=slices, with_signal=True,
+                               cells_margin=cells_margin)
+    ref_drho, ref_acc, mu_abs = _direct_rates(_gaussian_dw, x, v, rho, m, p, h, 0.1, 0.2, delta, _c_of_rho, g)
     np.testing.assert_allclose(drho, ref_drho, rtol=0, atol=2e-5 * np.abs(ref_drho).max())
     np.testing.assert_allclose(acc, ref_acc, rtol=0, atol=2e-5 * np.abs(ref_acc).max())
-    np.testing.assert_allclose(mu, ref_mu, rtol=0, atol=2e-5 * ref_mu.max())
+    # the time step's signal speed: the pass evaluating (a, b) takes max(c_a, c_b) + |mu_ab| for
+    # both, so each particle's value lies between its own c_a and the largest over its pairs, and
+    # the largest of all is that of every ordered pair, max_a (c_a + max_b |mu_ab|)
+    c = _c_of_rho(rho)
+    pair_signal = np.maximum(c[:, None], c[None, :]) + mu_abs
+    assert np.all(signal >= c * (1 - 1e-6)) and np.all(signal <= pair_signal.max(1) * (1 + 1e-6))
+    assert signal.max() == pytest.approx((c + mu_abs.max(1)).max(), rel=1e-6)
+    assert signal.max() > 1.05 * c.max()  # the flow's mu matters here
 
 
 @pytest.mark.parametrize("name", ["gaussian", "wendland"])
@@ -215,15 +227,48 @@ def test_time_step_limit_taken_with_the_rates():
     dx = 0.02
     x, v, rho, p, m = _disordered_fluid(11, 0.3, 0.2, dx)
     h = 1.33 * dx
-    drho, acc, mu, c, dt = _rates(sm, x, v, rho, m, p, h, gravity=(0.0, -9.81), slices=3, with_dt=True)
+    drho, acc, _signal, c, dt = _rates(sm, x, v, rho, m, p, h, gravity=(0.0, -9.81), slices=3, with_dt=True)
     e = _eos()
     np.testing.assert_allclose(c, e.c0 * (rho / e.rho0) ** 3, rtol=1e-5)
+    mu = _direct_rates(_gaussian_dw, x, v, rho, m, p, h, 0.1, 0.2, 0.0, _c_of_rho, (0.0, -9.81))[2].max(1)
     force = np.sqrt(h / np.linalg.norm(acc, axis=1))
     acoustic = h / (c + mu)
     assert dt == pytest.approx(min(force.min(), acoustic.min()), rel=1e-5)
     assert acoustic.min() < force.min()
     # at rest under a strong body force the force criterion decides (f > c^2 / h)
-    drho2, acc2, mu2, c2, dt2 = _rates(sm, x, 0 * v, rho, m, p, h, gravity=(0.0, -2.0e5), slices=3, with_dt=True)
+    drho2, acc2, _signal2, c2, dt2 = _rates(sm, x, 0 * v, rho, m, p, h, gravity=(0.0, -2.0e5), slices=3,
+                                            with_dt=True)
     force2 = np.sqrt(h / np.linalg.norm(acc2, axis=1))
-    assert force2.min() < (h / (c2 + mu2)).min()
+    assert force2.min() < (h / c2).min()
     assert dt2 == pytest.approx(force2.min(), rel=1e-5)
+
+
+def test_time_step_limit_sees_the_pairs_with_ghosts():
+    """Water falling uniformly onto the floor: its pairs among themselves have no relative
+    velocity, only those with its mirror ghosts below the floor do (u_ab = 2 V), so the acoustic
+    limit h / (c_a + max_b |mu_ab|) is set by the ghosts. The solver's dt_min against that limit
+    (and the force limit) computed from the set in cell order by every fluid-ghost pair. Catches
+    a time step that ignores the ghosts' mu (the rates pass takes a ghost pair's limit for its
+    fluid particle alone)."""
+    from warpsph.config import scene_from_dict
+    from warpsph.simulation import Simulation
+    from sph_fixtures import tank_dict
+
+    scene = scene_from_dict(tank_dict(numerics__gravity=0.0, fluid__initial_pressure="hydrostatic"))
+    sim = Simulation(scene)
+    st, s, m = sim.state, sim.solver, sim.model
+    st.v.fill_(wp.vec2(0.0, -2.0))
+    s.eval_rates(st.x, st.v, st.rho)
+    cs, n = s.neighbours.cell_ordered, s.n_fluid
+    total = s.neighbours.total
+    x, v, c = (a.numpy()[:total].astype(np.float64) for a in (cs.x, cs.v, cs.c))
+    d = x[:n, None, :] - x[None, :, :]
+    r2 = (d ** 2).sum(-1)
+    u = v[:n, None, :] - v[None, :, :]
+    mu = np.abs(m.h * (u * d).sum(-1) / (r2 + scene.numerics.eps * m.h ** 2))
+    mu = np.where((r2 < m.radius ** 2) & (r2 > 0), mu, 0.0)
+    assert mu[:, :n].max() < 1e-6 * mu[:, n:].max()  # only the ghosts move relative to the water
+    acoustic = m.h / (c[:n] + mu.max(1))
+    force = np.sqrt(m.h / np.maximum(np.linalg.norm(s.accel.numpy().astype(np.float64), axis=1), 1e-12))
+    assert acoustic.min() < 0.95 * m.h / c[:n].max() and acoustic.min() < force.min()
+    assert float(s.dt_min.numpy()[0]) == pytest.approx(min(acoustic.min(), force.min()), rel=1e-5)
