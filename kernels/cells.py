@@ -94,25 +94,25 @@ def cell_keys(nb: NeighbourSet, cs: CellOrderedSet, n_fluid: int, keys: wp.array
 
 
 @wp.kernel
-def counting_sort(keys: wp.array(dtype=int), count: int, cs: CellOrderedSet):
-    """start (bucket offsets) and index (position -> particle) of a stable counting sort by key.
-    One thread: 16 000 particles take about 0.1 ms, less than a parallel sort's launches."""
-    buckets = cs.start.shape[0] - 1
-    for k in range(buckets + 1):
-        cs.start[k] = 0
-    for i in range(count):
-        cs.start[keys[i] + 1] += 1
-    for k in range(buckets):
-        cs.start[k + 1] += cs.start[k]
+def count_in_buckets(keys: wp.array(dtype=int), counts: wp.array(dtype=int)):
+    """counts[k + 1] += 1 for each particle of bucket k (counts zeroed before): an inclusive scan
+    of counts then gives each bucket's first position (a counting sort's offsets). On the CPU a
+    launch runs on one thread; on CUDA the atomic adds across threads."""
+    i = wp.tid()
+    wp.atomic_add(counts, keys[i] + 1, 1)
+
+
+@wp.kernel
+def scatter_by_bucket(keys: wp.array(dtype=int), count: int, cursor: wp.array(dtype=int),
+                      index: wp.array(dtype=int)):
+    """index (position -> particle) of a stable counting sort by key, `cursor` starting at each
+    bucket's first position (and left at its end). One thread, in the particles' order: that keeps
+    the sort stable, so the pair loops sum in the same order on any device and thread count."""
     for i in range(count):
         k = keys[i]
-        j = cs.start[k]
-        cs.index[j] = i
-        cs.start[k] = j + 1
-    # the scatter advanced each offset to the next bucket's: shift them back
-    for k in range(buckets, 0, -1):
-        cs.start[k] = cs.start[k - 1]
-    cs.start[0] = 0
+        j = cursor[k]
+        index[j] = i
+        cursor[k] = j + 1
 
 
 @wp.kernel

@@ -146,6 +146,7 @@ class NeighbourPipeline:
         self._nb = nb
         self._cell_ordered = cell_ordered_set(self.cell_dims, self.cell_size, -self.model.radius, total, dev)
         self.cell_keys = wp.zeros(total, dtype=int, device=dev)
+        self.bucket_cursor = wp.zeros_like(self._cell_ordered.start)
 
     @property
     def nb(self) -> NeighbourSet:
@@ -198,7 +199,7 @@ class NeighbourPipeline:
 
     def _order_by_cell(self) -> None:
         order_by_cell(self._nb, self.total, self.n_fluid, self.model.eos, self._cell_ordered, self.cell_keys,
-                      self.launch, self.team)
+                      self.bucket_cursor, self.launch, self.team)
 
     def reuse_once(self) -> None:
         """The arrays of the last build have not changed since (a probe sample just built the set
@@ -258,13 +259,22 @@ def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, devic
 
 
 def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, eos, cs: cells.CellOrderedSet, keys: wp.array,
-                  launch: LaunchCache | None = None, team=None) -> None:
+                  cursor: wp.array, launch: LaunchCache | None = None, team=None) -> None:
     """Copy the first `count` particles of nb (the fluid [0, n_fluid), then ghosts) into cs in
     cell order, with their P/rho^2 and sound speed of the Tait `eos`. `keys`: scratch of `count`
-    ints; `launch`: a LaunchCache; `team`: a ThreadTeam that shares the copy (the keys and the sort
-    take too little time to gain from a hand-off)."""
+    ints, `cursor`: scratch the size of cs.start; `launch`: a LaunchCache; `team`: a ThreadTeam
+    that shares the copy (the keys and the sort take too little time to gain from a hand-off).
+
+    The sort is a counting sort by cell: the buckets' sizes, their offsets by Warp's native
+    prefix sum (array_scan; the buckets cover the whole tank, most of them empty where the water
+    is a column in a large tank, so a one-thread kernel's loop over them cost more than the rest
+    of the sort), then one stable scatter."""
     launch = launch if launch is not None else LaunchCache(keys.device)
     launch(cells.cell_keys, count, [nb, cs, n_fluid, keys])
-    launch(cells.counting_sort, 1, [keys, count, cs])
+    cursor.zero_()
+    launch(cells.count_in_buckets, count, [keys, cursor])
+    wp.utils.array_scan(cursor, cs.start, inclusive=True)
+    wp.copy(cursor, cs.start)
+    launch(cells.scatter_by_bucket, 1, [keys, count, cursor, cs.index])
     run_slices(launch, team, cells.copy_in_cell_order, slices(count, team.threads if team is not None else 1),
                [nb, eos, cs])
