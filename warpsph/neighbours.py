@@ -4,11 +4,11 @@ Every pass over neighbours (rates, MLS, shifting, laminar viscosity, probes) rea
 pipeline builds: the fluid first, then the bodies' boundary: their fixed boundary particles
 (kernels/boundary.py) and the mirror ghosts of convex bodies (paper section 2.6, extended to
 moving bodies, kernels/bodies.py), then the ghosts of the walls, which also image the body
-ghosts (kernels/ghosts.py). The rates, the MLS re-initialisation and the pressure probes read a
-copy of the set in cell order with each particle's P/rho^2 and sound speed (`cell_ordered`,
-kernels/cells.py), and so does particle shifting; the other passes (laminar viscosity, boundary
-particles, the dam break's front) query a HashGrid over the set (`nb`), which is built only when
-one of them asks for it, so a scene that runs no such pass does not pay for it. A build from the same state
+ghosts (kernels/ghosts.py). The rates, the MLS re-initialisation, particle shifting and the
+probes (pressure, the dam break's front and residual column) read a copy of the set in cell order
+with each particle's P/rho^2 and sound speed (`cell_ordered`, kernels/cells.py); the other passes
+(laminar viscosity, boundary particles) query a HashGrid over the set (`nb`), which is built only
+when one of them asks for it, so a scene that runs no such pass does not pay for it. A build from the same state
 arrays as the last one can be skipped once (`reuse_once`): a probe sample builds the set of the
 state the next evaluation starts from.
 """
