@@ -95,24 +95,26 @@ def cell_keys(nb: NeighbourSet, cs: CellOrderedSet, n_fluid: int, keys: wp.array
 
 @wp.kernel
 def count_in_buckets(keys: wp.array(dtype=int), counts: wp.array(dtype=int)):
-    """counts[k + 1] += 1 for each particle of bucket k (counts zeroed before): an inclusive scan
-    of counts then gives each bucket's first position (a counting sort's offsets). On the CPU a
-    launch runs on one thread; on CUDA the atomic adds across threads."""
+    """counts[k] += 1 for each particle of bucket k (counts zeroed before): an inclusive scan of
+    counts then gives each bucket's end (a counting sort's offsets). On the CPU a launch runs on
+    one thread; on CUDA the atomic adds across threads."""
     i = wp.tid()
-    wp.atomic_add(counts, keys[i] + 1, 1)
+    wp.atomic_add(counts, keys[i], 1)
 
 
 @wp.kernel
-def scatter_by_bucket(keys: wp.array(dtype=int), count: int, cursor: wp.array(dtype=int),
+def scatter_by_bucket(keys: wp.array(dtype=int), count: int, start: wp.array(dtype=int),
                       index: wp.array(dtype=int)):
-    """index (position -> particle) of a stable counting sort by key, `cursor` starting at each
-    bucket's first position (and left at its end). One thread, in the particles' order: that keeps
-    the sort stable, so the pair loops sum in the same order on any device and thread count."""
-    for i in range(count):
+    """index (position -> particle) of a stable counting sort by key, `start` holding each
+    bucket's end and left holding its first position. One thread, from the last particle to the
+    first, each placed just before the bucket's last placed one: that keeps the sort stable, so
+    the pair loops sum in the same order on any device and thread count."""
+    for r in range(count):
+        i = count - 1 - r
         k = keys[i]
-        j = cursor[k]
+        j = start[k] - 1
         index[j] = i
-        cursor[k] = j + 1
+        start[k] = j
 
 
 @wp.kernel

@@ -2,32 +2,99 @@
 
 `wp.launch` converts every argument to its C form on every call: 25-45 microseconds for a kernel
 that takes a struct of arrays, and a time step makes about 25 launches (eight of them the slices
-of the rates pass). A recorded `wp.Launch` replays in a few microseconds; this cache keeps one per
-(kernel, key) and re-packs an argument only when the object passed is not the one passed last
-time. Arrays and structs are therefore compared by identity: a struct passed again must not have
-had its fields reassigned in between (NeighbourPipeline builds a new NeighbourSet when it grows;
-the other structs are built once).
+of the rates pass). A recorded `wp.Launch` replays faster, but on the CPU its `launch()` still
+builds a ctypes structure of all the arguments, field by field, for every call (about 5
+microseconds for the rates kernel's 19). This cache keeps one recording per (kernel, key) and
+re-packs an argument only when the object passed is not the one passed last time; on the CPU it
+also keeps that structure, updates the field of a re-packed argument, and replays by calling the
+kernel's compiled entry point with it, which is what `Launch.launch` does after building the
+structure anew. Where the recording lacks what that needs (a Warp version that packs launches
+otherwise, a CPU kernel with thread blocks, CUDA), it replays with `Launch.launch`.
+
+Arrays and structs are compared by identity: a struct passed again must not have had its fields
+reassigned in between (NeighbourPipeline builds a new NeighbourSet when it grows; the other
+structs are built once). A replay bypasses Warp's CPU graph capture, which this package does not
+use.
 """
 from __future__ import annotations
 
 import _thread
+import ctypes
+import functools
+import operator
 import threading
 import weakref
 
 import warp as wp
 
 
-class _Recorded:
-    __slots__ = ("cmd", "inputs", "dim")
+def _packed_arguments(cmd: wp.Launch):
+    """The forward arguments of a recorded CPU launch in one ctypes structure, as Warp's CPU
+    `invoke` builds it for each call, or None where `cmd` cannot be replayed that way. Warp passed
+    a CPU kernel's arguments one by one before it passed them in a structure (2025) and cached
+    that structure's type on the kernel (`_invoke_cache`, early 2026): without the cache this is
+    an older Warp, replayed by Launch.launch."""
+    if not hasattr(cmd.kernel, "_invoke_cache"):
+        return None
+    params = getattr(cmd, "params", None)
+    hooks = getattr(cmd, "hooks", None)
+    args = getattr(getattr(cmd.kernel, "adj", None), "args", None)
+    if (not cmd.device.is_cpu or getattr(cmd, "block_dim", 1) != 1 or getattr(cmd, "adjoint", False)
+            or getattr(hooks, "forward", None) is None or params is None or args is None
+            or len(params) != len(args) + 1 or not isinstance(getattr(cmd, "bounds", None), ctypes.Structure)):
+        return None
+    fields = [(arg.label, type(value)) for arg, value in zip(args, params[1:])]
+    return type("Arguments", (ctypes.Structure,), {"_fields_": fields})(*params[1:])
 
-    def __init__(self, cmd, inputs: list, dim: int):
-        self.cmd, self.inputs, self.dim = cmd, inputs, dim
+
+class _Recorded:
+    """One recorded launch, the arguments it was last packed with, and `launch()` to replay it."""
+    __slots__ = ("cmd", "inputs", "dim", "packed", "labels", "scalar", "launch")
+
+    def __init__(self, cmd: wp.Launch, inputs: list, dim: int, direct: bool = True):
+        self.cmd, self.inputs, self.dim = cmd, list(inputs), dim
+        self.packed = _packed_arguments(cmd) if direct else None
+        if self.packed is not None:
+            args = cmd.kernel.adj.args
+            self.labels = [arg.label for arg in args]
+            # a float32 or int32 argument is a field that takes a Python number as it is
+            self.scalar = [arg.type in (wp.float32, wp.int32) for arg in args]
+        self._bind()
+
+    def _bind(self) -> None:
+        if self.packed is None:
+            self.launch = self.cmd.launch
+        else:  # the launch bounds and the structure, by reference, as Warp's invoke passes them
+            self.launch = functools.partial(self.cmd.hooks.forward, ctypes.byref(self.cmd.bounds),
+                                            ctypes.byref(self.packed))
+
+    def update(self, inputs: list, dim: int) -> None:
+        last = self.inputs
+        if dim == self.dim and all(map(operator.is_, inputs, last)):
+            return  # the usual case within a run: the same arrays and structs, the same size
+        cmd, packed = self.cmd, self.packed
+        for i, value in enumerate(inputs):
+            if value is not last[i]:
+                if packed is not None and self.scalar[i] and type(value) in (int, float):
+                    setattr(packed, self.labels[i], value)  # what pack_arg would give, without its checks
+                else:
+                    cmd.set_param_at_index(i, value)
+                    if packed is not None:
+                        setattr(packed, self.labels[i], cmd.params[1 + i])
+                last[i] = value
+        if dim != self.dim:
+            cmd.set_dim(dim)  # new launch bounds
+            self.dim = dim
+            self._bind()
 
 
 class LaunchCache:
-    def __init__(self, device):
+    def __init__(self, device, direct: bool = True):
+        """`direct`: replay CPU launches through their packed structure (False: by Launch.launch)."""
         self.device = device
+        self.direct = direct
         self._recorded: dict = {}
+        self._sliced: dict = {}
 
     def __call__(self, kernel, dim: int, inputs: list, key=None) -> None:
         """wp.launch(kernel, dim, inputs) on this cache's device. `key` tells apart launches of one
@@ -38,32 +105,37 @@ class LaunchCache:
             return  # no ghosts at this build, for one
         self.prepare(kernel, dim, inputs, key).launch()
 
-    def prepare(self, kernel, dim: int, inputs: list, key=None) -> wp.Launch:
-        """The recorded launch with these arguments, to be launched by the caller (a pool thread:
-        recording and packing stay on the calling thread, and a module is never loaded from two
-        threads at once, which crashes Warp). `dim` > 0."""
+    def prepare(self, kernel, dim: int, inputs: list, key=None) -> _Recorded:
+        """The recorded launch with these arguments, whose `launch()` the caller calls (a pool
+        thread: recording and packing stay on the calling thread, and a module is never loaded
+        from two threads at once, which crashes Warp). `dim` > 0."""
         entry = self._recorded.get((kernel, key))
         if entry is None:
             cmd = wp.launch(kernel, dim=dim, inputs=inputs, device=self.device, record_cmd=True)
-            entry = self._recorded[(kernel, key)] = _Recorded(cmd, list(inputs), dim)
+            entry = self._recorded[(kernel, key)] = _Recorded(cmd, inputs, dim, self.direct)
         else:
-            cmd, last = entry.cmd, entry.inputs
-            for i, value in enumerate(inputs):
-                if value is not last[i]:
-                    cmd.set_param_at_index(i, value)
-                    last[i] = value
-            if dim != entry.dim:
-                cmd.set_dim(dim)
-                entry.dim = dim
-        return entry.cmd
+            entry.update(inputs, dim)
+        return entry
+
+    def prepare_slices(self, kernel, ranges: list, inputs: list, slot: bool = False) -> list:
+        """The recorded launches of `kernel` over the (first, count) ranges, one per non-empty
+        range, whose last arguments are the range's first position, after the range's index
+        where `slot`. A pass repeated with the same inputs and ranges (every step's) is
+        answered from the last call without looking at each slice."""
+        last = self._sliced.get(kernel)
+        if last is not None and last[1] == ranges and all(map(operator.is_, inputs, last[0])):
+            return last[2]
+        commands = [self.prepare(kernel, count, [*inputs, i, first] if slot else [*inputs, first], key=("slice", i))
+                    for i, (first, count) in enumerate(ranges) if count > 0]
+        self._sliced[kernel] = (list(inputs), list(ranges), commands)
+        return commands
 
 
 def run_slices(launch: LaunchCache, team, kernel, ranges: list, inputs: list, slot: bool = False) -> None:
     """One launch of `kernel` per (first, count) range of particles, by the thread team (in turn
     without one). Its last arguments are the range's first position, after the range's index
     where `slot` (the row of its partial sums)."""
-    commands = [launch.prepare(kernel, count, [*inputs, i, first] if slot else [*inputs, first], key=("slice", i))
-                for i, (first, count) in enumerate(ranges) if count > 0]
+    commands = launch.prepare_slices(kernel, ranges, inputs, slot)
     if team is None:
         for command in commands:
             command.launch()
@@ -76,6 +148,17 @@ def slices(n: int, parts: int) -> list:
     parts = max(1, min(parts, n))
     edges = [n * k // parts for k in range(parts + 1)]
     return [(a, b - a) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+
+
+def host_reader(array: wp.array):
+    """A function that returns `array` on the host, for the counters a step reads (the ghosts
+    emitted, the time step's limit): on the CPU a numpy view of the same memory, made once, so
+    that a read costs no call into Warp; elsewhere a copy at each call. The array must not be
+    reallocated while the function is in use."""
+    if array.device.is_cpu:
+        view = array.numpy()
+        return lambda: view
+    return array.numpy
 
 
 class ThreadTeam:

@@ -23,7 +23,7 @@ from .bodies import BodyState
 from .kernels import bodies as body_kernels
 from .kernels import boundary, cells, gather, ghosts
 from .kernels.neighbours import OWNER_FLUID, NeighbourSet
-from .launches import LaunchCache, run_slices, slices
+from .launches import LaunchCache, host_reader, run_slices, slices
 
 GHOST_GROWTH = 1.5
 
@@ -108,6 +108,7 @@ class NeighbourPipeline:
                           int(np.ceil((model.scene.tank.height + 2 * model.radius) / self.cell_size)) + 1)
         self.launch = LaunchCache(model.device)
         self.ghost_counter = wp.zeros(1, dtype=int, device=model.device)
+        self._read_ghost_counter = host_reader(self.ghost_counter)
         self.n_ghost = 0
         self.n_body_ghost = 0
         self.builds = 0
@@ -146,7 +147,7 @@ class NeighbourPipeline:
         self._nb = nb
         self._cell_ordered = cell_ordered_set(self.cell_dims, self.cell_size, -self.model.radius, total, dev)
         self.cell_keys = wp.zeros(total, dtype=int, device=dev)
-        self.bucket_cursor = wp.zeros_like(self._cell_ordered.start)
+        self.bucket_counts = wp.zeros_like(self._cell_ordered.start)
 
     @property
     def nb(self) -> NeighbourSet:
@@ -199,7 +200,7 @@ class NeighbourPipeline:
 
     def _order_by_cell(self) -> None:
         order_by_cell(self._nb, self.total, self.n_fluid, self.model.eos, self._cell_ordered, self.cell_keys,
-                      self.bucket_cursor, self.launch, self.team)
+                      self.bucket_counts, self.launch, self.team)
 
     def reuse_once(self) -> None:
         """The arrays of the last build have not changed since (a probe sample just built the set
@@ -221,7 +222,7 @@ class NeighbourPipeline:
         self.launch(self.body_ghost_kernel, self.n_fluid,
                     [self._nb, self.body_faces, self.boundary_kind, body.pos, body.vel, m.radius, m.eos, m.gravity,
                      first, self.ghost_counter, self.ghost_capacity - self.n_boundary])
-        return int(self.ghost_counter.numpy()[0])
+        return int(self._read_ghost_counter()[0])
 
     def _mirror_walls(self, n_body: int) -> int:
         m, w = self.model, self.walls
@@ -233,7 +234,7 @@ class NeighbourPipeline:
         self.launch(self.wall_ghost_kernel, sources,
                     [self._nb, sources, w.point, w.normal, w.no_slip, w.corner_first, w.corner_second, w.interior_lo,
                      w.interior_hi, m.radius, m.eos, m.gravity, self.ghost_counter, room])
-        return int(self.ghost_counter.numpy()[0])
+        return int(self._read_ghost_counter()[0])
 
     def _grow(self, ghost_capacity: int) -> None:
         old = self._nb
@@ -259,22 +260,22 @@ def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, devic
 
 
 def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, eos, cs: cells.CellOrderedSet, keys: wp.array,
-                  cursor: wp.array, launch: LaunchCache | None = None, team=None) -> None:
+                  counts: wp.array, launch: LaunchCache | None = None, team=None) -> None:
     """Copy the first `count` particles of nb (the fluid [0, n_fluid), then ghosts) into cs in
     cell order, with their P/rho^2 and sound speed of the Tait `eos`. `keys`: scratch of `count`
-    ints, `cursor`: scratch the size of cs.start; `launch`: a LaunchCache; `team`: a ThreadTeam
+    ints, `counts`: scratch the size of cs.start; `launch`: a LaunchCache; `team`: a ThreadTeam
     that shares the copy (the keys and the sort take too little time to gain from a hand-off).
 
     The sort is a counting sort by cell: the buckets' sizes, their offsets by Warp's native
     prefix sum (array_scan; the buckets cover the whole tank, most of them empty where the water
     is a column in a large tank, so a one-thread kernel's loop over them cost more than the rest
-    of the sort), then one stable scatter."""
+    of the sort), which gives their ends, then one stable scatter from the last particle back,
+    which leaves their first positions in cs.start."""
     launch = launch if launch is not None else LaunchCache(keys.device)
     launch(cells.cell_keys, count, [nb, cs, n_fluid, keys])
-    cursor.zero_()
-    launch(cells.count_in_buckets, count, [keys, cursor])
-    wp.utils.array_scan(cursor, cs.start, inclusive=True)
-    wp.copy(cursor, cs.start)
-    launch(cells.scatter_by_bucket, 1, [keys, count, cursor, cs.index])
+    counts.zero_()
+    launch(cells.count_in_buckets, count, [keys, counts])
+    wp.utils.array_scan(counts, cs.start, inclusive=True)  # each bucket's end
+    launch(cells.scatter_by_bucket, 1, [keys, count, cs.start, cs.index])  # and now its first position
     run_slices(launch, team, cells.copy_in_cell_order, slices(count, team.threads if team is not None else 1),
                [nb, eos, cs])

@@ -14,7 +14,7 @@ from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
 from .kernels import ghosts, mls, rates, reduce, shifting, viscosity
 from .kernels.neighbours import NeighbourSet
-from .launches import LaunchCache, ThreadTeam, run_slices, slices
+from .launches import LaunchCache, ThreadTeam, host_reader, run_slices, slices
 from .model import Model
 from .neighbours import NeighbourPipeline, Walls
 
@@ -87,6 +87,7 @@ class Solver:
         self.body_force_rows = wp.zeros((rows, self.body_force.shape[0]), dtype=wp.vec2, device=dev)
         self.wall_force_rows = wp.zeros((rows, self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
+        self._read_dt_min = host_reader(self.dt_min)
         if self.has_shifting:
             self.shifting_sums = shifting.shifting_sums(rows, n, dev)
             self.shift_written_end = wp.zeros(rows, dtype=int, device=dev)
@@ -160,7 +161,7 @@ class Solver:
         """Adaptive dt from the last evaluation (CFL x min of its force and acoustic limits, taken
         with its rates: kernels/rates.py, sum_rate_rows)."""
         m = self.model
-        dt = m.scene.numerics.cfl * float(self.dt_min.numpy()[0])
+        dt = m.scene.numerics.cfl * float(self._read_dt_min()[0])
         if self.nu > 0.0:
             dt = min(dt, self.dt_viscous)
         return min(dt, m.scene.numerics.dt_max)

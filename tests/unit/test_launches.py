@@ -2,7 +2,7 @@
 import numpy as np
 import warp as wp
 
-from warpsph.launches import LaunchCache
+from warpsph.launches import LaunchCache, host_reader
 
 
 @wp.struct
@@ -68,3 +68,67 @@ def test_a_launch_of_size_zero_does_nothing():
     np.testing.assert_array_equal(out.numpy(), [0, 0, 0])
     launch(scale_into, 3, [src, 5.0, out])
     np.testing.assert_array_equal(out.numpy(), [6, 7, 8])
+
+
+@wp.kernel
+def affine_into(src: Scaled, offset: float, shift: wp.vec2, stride: int, out: wp.array(dtype=wp.vec2), first: int):
+    i = wp.tid() + first
+    out[i] = wp.vec2(src.values[i * stride] * src.factor + offset, float(stride)) + shift
+
+
+def _affine(launch, src, offset, shift, stride, n, first=0):
+    out = launch._out
+    launch(affine_into, n, [src, offset, shift, stride, out, first])
+    return out.numpy().copy()
+
+
+def test_the_direct_replay_gives_what_warp_s_own_replay_gives():
+    """On the CPU a replay calls the kernel's entry point with a structure kept from the last call
+    (updated field by field); it must agree with Launch.launch, which builds the structure anew,
+    for every kind of argument (struct of arrays, float, vec2, int, array) and after each change,
+    a Python int given for a float among them."""
+    direct, rebuilt = LaunchCache("cpu"), LaunchCache("cpu", direct=False)
+    for cache in (direct, rebuilt):
+        cache._out = wp.zeros(6, dtype=wp.vec2, device="cpu")
+    a, b = _scaled([1, 2, 3, 4, 5, 6], 2.0), _scaled([6, 5, 4, 3, 2, 1], -1.0)
+    calls = [(a, 0.5, wp.vec2(1.0, 2.0), 1, 6), (a, 1.5, wp.vec2(1.0, 2.0), 1, 6), (b, 1.5, wp.vec2(0.0, -1.0), 1, 6),
+             (b, 3, wp.vec2(0.0, -1.0), 2, 3), (a, 3, wp.vec2(0.0, -1.0), 2, 2)]
+    for src, offset, shift, stride, n in calls:
+        got, want = _affine(direct, src, offset, shift, stride, n), _affine(rebuilt, src, offset, shift, stride, n)
+        np.testing.assert_array_equal(got, want)
+    (entry,), (warp_entry,) = direct._recorded.values(), rebuilt._recorded.values()
+    assert entry.packed is not None, "the CPU replay fell back to Launch.launch (Warp's launch objects changed?)"
+    assert warp_entry.packed is None
+    expected = np.array([[6 * -1.0 + 3, 2.0 - 1.0], [4 * -1.0 + 3, 2.0 - 1.0]], dtype=np.float32)
+    np.testing.assert_array_equal(_affine(direct, b, 3, wp.vec2(0.0, -1.0), 2, 2)[:2], expected)
+
+
+def test_a_repeated_sliced_pass_replays_its_slices_and_sees_changes():
+    """prepare_slices answers a pass with the same inputs and ranges from its last call; a new
+    input or new ranges must still reach every slice."""
+    launch = LaunchCache("cpu")
+    out = wp.zeros(6, dtype=wp.vec2, device="cpu")
+    src, no_shift = _scaled([1, 2, 3, 4, 5, 6], 1.0), wp.vec2(0.0, 0.0)
+
+    def run(offset, ranges):
+        out.zero_()
+        for command in launch.prepare_slices(affine_into, ranges, [src, offset, no_shift, 1, out]):
+            command.launch()
+        return out.numpy()[:, 0].copy()
+
+    halves = [(0, 3), (3, 3)]
+    np.testing.assert_array_equal(run(0.0, halves), [1, 2, 3, 4, 5, 6])
+    first = launch.prepare_slices(affine_into, halves, launch._sliced[affine_into][0])
+    assert first is launch._sliced[affine_into][2]  # the same inputs: the last call's launches
+    np.testing.assert_array_equal(run(10.0, halves), [11, 12, 13, 14, 15, 16])  # a new offset in both
+    np.testing.assert_array_equal(run(10.0, [(0, 2), (2, 1)]), [11, 12, 13, 0, 0, 0])  # new ranges alone
+
+
+def test_a_host_reader_sees_what_kernels_write_later():
+    counter = wp.zeros(1, dtype=float, device="cpu")
+    read = host_reader(counter)
+    launch = LaunchCache("cpu")
+    launch(scale_into, 1, [_scaled([2.0], 3.0), 1.0, counter])
+    assert read()[0] == 7.0
+    counter.assign(np.array([5.0], dtype=np.float32))  # a checkpoint's values, written in place
+    assert read()[0] == 5.0
