@@ -43,11 +43,13 @@ from .bodies import BodyFaces
 from .cells import CellOrderedSet, cell_of, reach_rows, row_run_after
 from .eos import TaitEOS
 from .reduce import rows_reaching
+from .shifting import ShiftingSums, concentration_terms
 
 
 @functools.cache
-def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, diffusion: bool = False):
-    grad_factor = smoothing.grad_factor
+def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, diffusion: bool = False,
+                               shifting: bool = False):
+    grad_factor, w2 = smoothing.grad_factor, smoothing.w2
 
     @wp.kernel(module="unique")
     def continuity_momentum(
@@ -68,6 +70,8 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         faces: BodyFaces,
         body_pos: wp.array(dtype=wp.vec2),
         wall_force: wp.array2d(dtype=wp.vec2),
+        shift_sums: ShiftingSums,
+        inv_w_dx: float,
         slot: int,
         first: int,
     ):
@@ -87,6 +91,12 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         hydrostatic_drho = eos.rho0 / (eos.c0 * eos.c0)
         acc = wp.vec2(0.0, 0.0)
         signal = c_a  # the largest c + |mu_ab| this particle's pairs reach (the time step's limit)
+        volume_a = m_a / rho_a
+        gradient = wp.vec2(0.0, 0.0)  # the shifting's sums (kernels/shifting.py, eq. 1-3)
+        inward = wp.vec2(0.0, 0.0)
+        div_r = float(0.0)
+        grad_rho = wp.vec2(0.0, 0.0)
+        grad_v = wp.mat22(0.0)
         last_b = a  # the last position this particle writes in its rows
         ix, iy = cell_of(cs, xa)
         row_first, row_end = reach_rows(cs, iy)
@@ -122,6 +132,23 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             coef += (-alpha * c_ab * mu_in + beta * mu_in * mu_in) / (0.5 * (rho_a + rho_b))
                         force_ab = coef * grad_w  # per unit mass of each side
                         acc -= m_b * force_ab
+                        if wp.static(shifting):
+                            w_ratio = wp.static(w2)(r2, h) * inv_w_dx
+                            d_rho = rho_b - rho_a
+                            d_v = -u_ab
+                            g, n, d, gr, gv = concentration_terms(r_ab, grad_w, w_ratio, m_b / rho_b, d_rho, d_v)
+                            gradient += g
+                            inward += n
+                            div_r += d
+                            grad_rho += gr
+                            grad_v += gv
+                            if ghosts == 0:
+                                g, n, d, gr, gv = concentration_terms(r_ab, grad_w, w_ratio, volume_a, d_rho, d_v)
+                                wp.atomic_sub(shift_sums.gradient, slot, b, g)
+                                wp.atomic_sub(shift_sums.inward, slot, b, n)
+                                wp.atomic_add(shift_sums.div_r, slot, b, d)
+                                wp.atomic_add(shift_sums.grad_rho, slot, b, gr)
+                                wp.atomic_add(shift_sums.grad_v, slot, b, gv)
                         if ghosts == 0:  # b's share (eq. 8 and 11 seen from b)
                             drho_b = m_a * u_grad_w
                             if wp.static(diffusion):
@@ -150,6 +177,12 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
             drho += diffusion_scale * diffusion_sum
         wp.atomic_add(drho_rows, slot, a, drho)
         wp.atomic_add(acc_rows, slot, a, acc)
+        if wp.static(shifting):
+            wp.atomic_add(shift_sums.gradient, slot, a, gradient)
+            wp.atomic_add(shift_sums.inward, slot, a, inward)
+            wp.atomic_add(shift_sums.div_r, slot, a, div_r)
+            wp.atomic_add(shift_sums.grad_rho, slot, a, grad_rho)
+            wp.atomic_add(shift_sums.grad_v, slot, a, grad_v)
         signal_speed[a] = signal
         wp.atomic_max(written_end, slot, last_b + 1)
 

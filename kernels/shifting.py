@@ -21,16 +21,15 @@ normalised. Density and velocity are carried to the shifted position to first or
 so that a particle shifted across a pressure gradient takes the pressure of where it lands.
 
 Ghosts take part as neighbours, so a particle next to a wall or a body sees a full support and
-is not pulled into it. The sums run over the neighbour set in cell order (kernels/cells.py), as
-the rates and the MLS do, so that shifting needs no HashGrid, and each fluid pair once, by its
-lower position (`shifting_sums`): the other particle's terms go into the row of the slice, and
-`apply_shift` adds up the rows and moves the particles.
+is not pulled into it. The sums are taken in the pass of the rates (kernels/rates.py, specialised
+with `shifting`) over the neighbour set of the step's last evaluation, pair by pair with the
+rates, so they share its walk over the neighbours, its loads and its kernel gradient: each fluid
+pair once, by its lower position, the other particle's terms going into the row of the slice
+(`concentration_terms`); `apply_shift` adds up the rows and moves the particles.
 """
-import functools
-
 import warp as wp
 
-from .cells import CellOrderedSet, cell_of, reach_rows, row_run_after
+from .cells import CellOrderedSet
 from .reduce import rows_reaching
 
 ANTI_CLUMPING_R = wp.constant(0.2)
@@ -62,64 +61,20 @@ def shifting_sums(rows: int, n: int, device) -> ShiftingSums:
     return sums
 
 
-@functools.cache
-def shifting_sums_kernel(smoothing):
-    w2, grad_factor = smoothing.w2, smoothing.grad_factor  # from r^2, as in the rates kernel
-
-    @wp.kernel(module="unique")
-    def shifting_sums(cs: CellOrderedSet, h: float, radius: float, inv_w_dx: float, sums: ShiftingSums,
-                      written_end: wp.array(dtype=int), slot: int, first: int):
-        a = wp.tid() + first  # a fluid position in cell order; launches cover a slice (one per CPU thread)
-        xa = cs.x[a]
-        rho_a = cs.rho[a]
-        v_a = cs.v[a]
-        volume_a = cs.m[a] / rho_a
-        radius2 = radius * radius
-        gradient = wp.vec2(0.0, 0.0)
-        inward = wp.vec2(0.0, 0.0)
-        div_r = float(0.0)
-        grad_rho = wp.vec2(0.0, 0.0)
-        grad_v = wp.mat22(0.0)
-        last_b = a  # the last position this particle writes in its rows
-        ix, iy = cell_of(cs, xa)
-        row_first, row_end = reach_rows(cs, iy)
-        for ghosts in range(2):  # the fluid's runs, then the ghosts'
-            for row in range(row_first, row_end):
-                run_first, run_end = row_run_after(cs, ghosts, row, ix, a)  # a fluid pair once
-                for b in range(run_first, run_end):
-                    r_ab = xa - cs.x[b]
-                    r2 = wp.dot(r_ab, r_ab)
-                    if r2 < radius2:
-                        grad_w = r_ab * wp.static(grad_factor)(r2, h)
-                        ratio = wp.static(w2)(r2, h) * inv_w_dx
-                        clumping = 1.0 + ANTI_CLUMPING_R * ratio * ratio * ratio * ratio
-                        rho_b = cs.rho[b]
-                        d_rho = rho_b - rho_a
-                        d_v = cs.v[b] - v_a
-                        volume_grad_w = (cs.m[b] / rho_b) * grad_w
-                        gradient += clumping * volume_grad_w
-                        inward += volume_grad_w
-                        div_r -= wp.dot(r_ab, volume_grad_w)
-                        grad_rho += d_rho * volume_grad_w
-                        grad_v += wp.outer(d_v, volume_grad_w)
-                        if ghosts == 0:
-                            # b's terms: grad_b W_ba = -grad_w, r_ba = -r_ab, V_a for V_b, and the
-                            # differences change sign with the gradient, so they stay as they are
-                            share = volume_a * grad_w
-                            wp.atomic_sub(sums.gradient, slot, b, clumping * share)
-                            wp.atomic_sub(sums.inward, slot, b, share)
-                            wp.atomic_sub(sums.div_r, slot, b, wp.dot(r_ab, share))
-                            wp.atomic_add(sums.grad_rho, slot, b, d_rho * share)
-                            wp.atomic_add(sums.grad_v, slot, b, wp.outer(d_v, share))
-                            last_b = wp.max(last_b, b)
-        wp.atomic_add(sums.gradient, slot, a, gradient)
-        wp.atomic_add(sums.inward, slot, a, inward)
-        wp.atomic_add(sums.div_r, slot, a, div_r)
-        wp.atomic_add(sums.grad_rho, slot, a, grad_rho)
-        wp.atomic_add(sums.grad_v, slot, a, grad_v)
-        wp.atomic_max(written_end, slot, last_b + 1)
-
-    return shifting_sums
+@wp.func
+def concentration_terms(r_ab: wp.vec2, grad_w: wp.vec2, w_over_w_dx: float, volume: float, d_rho: float,
+                        d_v: wp.vec2):
+    """One neighbour's terms of eq. (1)-(3), given the pair's grad_a W_ab, W_ab / W(dx), the
+    neighbour's volume V and f_b - f_a of the density and the velocity: the anti-clumping
+    gradient, the plain one (for the free-surface normal), the term of div r, and those of
+    grad rho and grad u. The rates pass (kernels/rates.py) sums them for a; for b it passes V_a
+    and the same differences: grad_b W_ba = -grad_a W_ab flips the gradients and r_ba = -r_ab
+    keeps the div r term, and the differences change sign with the gradient, so b takes minus
+    the first two, plus the rest."""
+    volume_grad_w = volume * grad_w
+    clumping = 1.0 + ANTI_CLUMPING_R * w_over_w_dx * w_over_w_dx * w_over_w_dx * w_over_w_dx
+    return (clumping * volume_grad_w, volume_grad_w, -wp.dot(r_ab, volume_grad_w), d_rho * volume_grad_w,
+            wp.outer(d_v, volume_grad_w))
 
 
 @wp.kernel

@@ -276,6 +276,8 @@ def main(argv=None) -> int:
                                 row = {**row, **info, "threads": args.threads}
                                 if source is not ROOT:
                                     row["commit"] = version
+                                    if row["profile"] != "(none)":  # a baseline with profiles runs its scenes' own
+                                        row["setting"] = row["profile"]  # (cad36aa, before them, the paper's model)
                                 print(row, flush=True)
                                 rounds[i].append(row)
                         for i in rounds:

@@ -53,7 +53,7 @@ class PredictorCorrector:
             half = self.body_half
             s.launch(body_kernels.body_euler_update, s.n_bodies,
                      [body.pos, body.vel, body.vel, s.body_accel, 0.5 * dt, half.pos, half.vel], key="predictor")
-        s.eval_rates(self.x_half, self.v_half, self.rho_half, self.body_half)
+        s.eval_rates(self.x_half, self.v_half, self.rho_half, self.body_half, last_of_step=True)
         s.launch(integrate.euler_update, s.n_fluid,
                  [state.x, state.v, state.rho, self.v_half, s.accel, s.drho_dt, dt, state.x, state.v, state.rho],
                  key="corrector")
@@ -118,7 +118,7 @@ class Verlet:
 
     def step(self, state) -> float:
         s = self.solver
-        s.eval_rates(state.x, state.v, state.rho, state.body)
+        s.eval_rates(state.x, state.v, state.rho, state.body, last_of_step=True)
         dt = s.time_step()
         euler = state.step == 0 or state.step % self.euler_every == 0 or state.history.pop("euler", False)
         s.launch(integrate.verlet_update, s.n_fluid,

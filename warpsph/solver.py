@@ -34,9 +34,8 @@ class Solver:
         self.has_walls = len(model.plane_point) > 0
         self.has_bodies = model.bodies is not None
         self.n_bodies = len(model.bodies.names) if self.has_bodies else 0
-        self.rates_kernel = rates.continuity_momentum_kernel(sm, model.artificial_viscosity,
-                                                             body_coupling=self.has_bodies,
-                                                             diffusion=model.scene.numerics.delta > 0.0)
+        terms = dict(body_coupling=self.has_bodies, diffusion=model.scene.numerics.delta > 0.0)
+        self.rates_kernel = rates.continuity_momentum_kernel(sm, model.artificial_viscosity, **terms)
         self.body_faces = empty_faces(dev)
         self.wall_force = wp.zeros(1, dtype=wp.vec2, device=dev)
         self.no_body_pos = wp.zeros(1, dtype=wp.vec2, device=dev)
@@ -56,9 +55,13 @@ class Solver:
             self.dt_viscous = 0.125 * model.h * model.h / self.nu
         self.mls_kernel = mls.mls_density_kernel(sm)
         self.has_shifting = model.scene.numerics.shifting > 0.0
+        self.inv_w_at_dx = 0.0
         if self.has_shifting:
-            self.shifting_sums_kernel = shifting.shifting_sums_kernel(sm)
+            # the step's last evaluation also takes the shifting's sums, in the same pass
+            self.rates_shifting_kernel = rates.continuity_momentum_kernel(sm, model.artificial_viscosity,
+                                                                          shifting=True, **terms)
             self.inv_w_at_dx = 1.0 / float(sm.w(model.dx, model.h))  # the anti-clumping reference 1 / W(dx)
+        self._shifting_sums_taken = False
 
         self.walls = Walls.of(model)
         self.launch = LaunchCache(dev)
@@ -88,9 +91,8 @@ class Solver:
         self.wall_force_rows = wp.zeros((rows, self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
         self._read_dt_min = host_reader(self.dt_min)
-        if self.has_shifting:
-            self.shifting_sums = shifting.shifting_sums(rows, n, dev)
-            self.shift_written_end = wp.zeros(rows, dtype=int, device=dev)
+        # the shifting's rows (kernels/shifting.py), a placeholder where the scene has no shifting
+        self.shifting_sums = shifting.shifting_sums(rows, n if self.has_shifting else 1, dev)
         self.rho_scratch = wp.zeros(n, dtype=float, device=dev)
         self.used_shepard = wp.zeros(n, dtype=int, device=dev)
         self.health_counts = wp.zeros(3, dtype=int, device=dev)
@@ -118,9 +120,12 @@ class Solver:
         return {"force": self.body_force_total, "accel": self.body_accel, "wall_force": self.wall_force}
 
     # -- rates ----------------------------------------------------------------------------------
-    def eval_rates(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None) -> None:
+    def eval_rates(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None,
+                   last_of_step: bool = False) -> None:
         """drho/dt (eq. 8) and du/dt (eq. 11-13) of the given fluid state into self.drho_dt,
-        self.accel; with bodies, the fluid force on each body and its acceleration too."""
+        self.accel; with bodies, the fluid force on each body and its acceleration too.
+        `last_of_step`: the step's last evaluation (the integrator says which), whose pass also
+        takes the sums of the particle shifting where the scene has it (shift_particles)."""
         m = self.model
         num = m.scene.numerics
         self.neighbours.build(x, v, rho, body)
@@ -131,8 +136,11 @@ class Solver:
         cell_ordered = self.neighbours.cell_ordered
         inputs = [cell_ordered, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
                   self.drho_rows, self.acc_rows, self.signal_speed, self.written_end, self.body_force_rows, self.body_faces,
-                  body.pos if body is not None else self.no_body_pos, self.wall_force_rows]
-        self._launch_sliced(self.rates_kernel, inputs, slot=True)
+                  body.pos if body is not None else self.no_body_pos, self.wall_force_rows, self.shifting_sums,
+                  self.inv_w_at_dx]
+        with_shifting = self.has_shifting and last_of_step
+        self._launch_sliced(self.rates_shifting_kernel if with_shifting else self.rates_kernel, inputs, slot=True)
+        self._shifting_sums_taken = with_shifting
         self.launch(reduce.running_max, 1, [self.written_end])
         # one thread: split over two, this pass (bound by memory traffic) was not faster
         self.dt_min.fill_(1.0e30)
@@ -179,18 +187,18 @@ class Solver:
     # -- particle shifting (not in the paper) ------------------------------------------------------
     def shift_particles(self, x: wp.array, v: wp.array, rho: wp.array, dt: float) -> None:
         """Move the fluid down its concentration gradient and carry v and rho along
-        (kernels/shifting.py), computed on the neighbour set of the last evaluation: the
-        corrector's half step (predictor-corrector) or the step's start (Verlet), so no extra
-        neighbour build is needed."""
+        (kernels/shifting.py), with the sums that the step's last evaluation took in its pass
+        (eval_rates with last_of_step): on the corrector's half step (predictor-corrector, pec)
+        or the step's start (Verlet), so no extra neighbour pass is needed."""
+        if not self._shifting_sums_taken:
+            raise RuntimeError("shift_particles needs the sums of the step's last evaluation: "
+                               "eval_rates(..., last_of_step=True) first")
+        self._shifting_sums_taken = False
         m = self.model
-        cell_ordered = self.neighbours.cell_ordered
-        self.shift_written_end.zero_()  # the rows themselves are cleared by apply_shift
-        self._launch_sliced(self.shifting_sums_kernel,
-                            [cell_ordered, m.h, m.radius, self.inv_w_at_dx, self.shifting_sums, self.shift_written_end],
-                            slot=True)
-        self.launch(reduce.running_max, 1, [self.shift_written_end], key="shifting")
+        # the rows are read up to where the rates pass wrote (written_end, made a running maximum
+        # by eval_rates) and cleared by apply_shift
         self.launch(shifting.apply_shift, self.n_fluid,
-                    [self.shifting_sums, self.row_first, self.shift_written_end, cell_ordered, m.h,
+                    [self.shifting_sums, self.row_first, self.written_end, self.neighbours.cell_ordered, m.h,
                      m.scene.numerics.shifting, dt, x, v, rho])
 
     def enforce_impermeability(self, x: wp.array, v: wp.array, body: BodyState | None = None) -> None:

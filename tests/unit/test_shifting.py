@@ -5,7 +5,10 @@ import warp as wp
 
 from warpsph.initial import lattice
 from warpsph.kernels.reduce import running_max
-from warpsph.kernels.shifting import apply_shift, shifting_sums, shifting_sums_kernel
+from warpsph.bodies import empty_faces
+from warpsph.kernels.eos import TaitEOS
+from warpsph.kernels.rates import continuity_momentum_kernel
+from warpsph.kernels.shifting import apply_shift, shifting_sums
 from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
 from warpsph.launches import slices
 from sph_fixtures import in_cell_order, neighbour_set
@@ -19,18 +22,27 @@ STEP_SCALE = 2.0 * H * SPEED * DT / DX
 
 
 def _shift_in_slices(sm, cs, n_fluid, radius, coefficient, x, v, rho, parts=3):
-    """The solver's shifting launches (Solver.shift_particles) over `parts` slices of the fluid,
-    so that pairs across slices pass their shares through the rows, onto the state arrays."""
+    """The solver's shifting launches over `parts` slices of the fluid: the rates pass with the
+    shifting's sums (Solver.eval_rates of a step's last evaluation), then apply_shift
+    (Solver.shift_particles), so that pairs across slices pass their shares through the rows,
+    onto the state arrays. Returns the rates the pass gave (drho/dt rows, acceleration rows)."""
     ranges = slices(n_fluid, parts)
-    sums = shifting_sums(len(ranges), n_fluid, "cpu")
-    written_end = wp.zeros(len(ranges), dtype=int)
+    rows = len(ranges)
+    sums = shifting_sums(rows, n_fluid, "cpu")
+    written_end = wp.zeros(rows, dtype=int)
+    rate_rows = [wp.zeros((rows, n_fluid), dtype=t) for t in (float, wp.vec2)]
+    kernel = continuity_momentum_kernel(sm, True, False, shifting=True)
     for k, (first, count) in enumerate(ranges):
-        wp.launch(shifting_sums_kernel(sm), dim=count,
-                  inputs=[cs, H, radius, 1.0 / float(sm.w(DX, H)), sums, written_end, k, first])
+        wp.launch(kernel, dim=count,
+                  inputs=[cs, TaitEOS(), H, radius, 0.1, 0.0, 0.01, 0.0, wp.vec2(0.0, 0.0), *rate_rows,
+                          wp.zeros(n_fluid, dtype=float), written_end, wp.zeros((rows, 1), dtype=wp.vec2),
+                          empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((rows, 1), dtype=wp.vec2),
+                          sums, 1.0 / float(sm.w(DX, H)), k, first])
     wp.launch(running_max, dim=1, inputs=[written_end])
     row_first = wp.array([first for first, _ in ranges], dtype=int)
     wp.launch(apply_shift, dim=n_fluid, inputs=[sums, row_first, written_end, cs, H, coefficient, DT, x, v, rho])
     assert not any(np.any(getattr(sums, f).numpy()) for f in ("gradient", "inward", "div_r", "grad_rho", "grad_v"))
+    return [r.numpy() for r in rate_rows]
 
 
 def _shift_state(x, v, rho=None, coefficient=2.0, name="gaussian"):
