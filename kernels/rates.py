@@ -49,7 +49,7 @@ from .shifting import ShiftingSums, concentration_terms
 @functools.cache
 def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, diffusion: bool = False,
                                shifting: bool = False):
-    grad_factor, w2 = smoothing.grad_factor, smoothing.w2
+    grad_factor, w2_grad_factor = smoothing.grad_factor, smoothing.w2_grad_factor
 
     @wp.kernel(module="unique")
     def continuity_momentum(
@@ -107,7 +107,12 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                     r_ab = xa - cs.x[b]
                     r2 = wp.dot(r_ab, r_ab)
                     if r2 < radius2:
-                        grad_w = r_ab * wp.static(grad_factor)(r2, h)
+                        w_ab = float(0.0)  # W itself: only the shifting's anti-clumping term needs it
+                        if wp.static(shifting):
+                            w_ab, grad_factor_ab = wp.static(w2_grad_factor)(r2, h)
+                        else:
+                            grad_factor_ab = wp.static(grad_factor)(r2, h)
+                        grad_w = r_ab * grad_factor_ab
                         m_b = cs.m[b]
                         rho_b = cs.rho[b]
                         u_ab = va - cs.v[b]
@@ -133,7 +138,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                         force_ab = coef * grad_w  # per unit mass of each side
                         acc -= m_b * force_ab
                         if wp.static(shifting):
-                            w_ratio = wp.static(w2)(r2, h) * inv_w_dx
+                            w_ratio = w_ab * inv_w_dx
                             d_rho = rho_b - rho_a
                             d_v = -u_ab
                             g, n, d, gr, gv = concentration_terms(r_ab, grad_w, w_ratio, m_b / rho_b, d_rho, d_v)

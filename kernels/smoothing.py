@@ -58,6 +58,17 @@ def gaussian_w2(r2: float, h: float) -> float:
 
 
 @wp.func
+def gaussian_w2_grad_factor(r2: float, h: float):
+    """gaussian_w2 and gaussian_grad_factor of one r^2 from one exp (the same values to the bit):
+    the pass that needs both (the rates with the particle shifting) evaluates it once."""
+    q2 = r2 * (1.0 / (h * h))
+    if q2 >= 9.0:
+        return 0.0, 0.0
+    e = wp.exp(-q2)
+    return (e - GAUSSIAN_EXP9) * (GAUSSIAN_NORM / (h * h)), e * (-2.0 * GAUSSIAN_NORM / (h * h * h * h))
+
+
+@wp.func
 def wendland_w(r: float, h: float) -> float:
     """Wendland C2: 7/(4 pi h^2) (1 - q/2)^4 (2q + 1), q = r/h < 2."""
     q = r / h
@@ -93,6 +104,12 @@ def wendland_w2(r2: float, h: float) -> float:
     return wendland_w(wp.sqrt(r2), h)
 
 
+@wp.func
+def wendland_w2_grad_factor(r2: float, h: float):
+    """wendland_w2 and wendland_grad_factor of one r^2."""
+    return wendland_w2(r2, h), wendland_grad_factor(r2, h)
+
+
 @dataclass(frozen=True)
 class Smoothing:
     name: str
@@ -101,9 +118,12 @@ class Smoothing:
     support: float  # support radius / h
     grad_factor: object  # wp.func (r^2, h) -> (dW/dr) / r
     w2: object  # wp.func (r^2, h) -> W
+    w2_grad_factor: object  # wp.func (r^2, h) -> (W, (dW/dr) / r), the same values as w2 and grad_factor
 
 
 SMOOTHING_FUNCTIONS = {
-    "gaussian": Smoothing("gaussian", gaussian_w, gaussian_dw, 3.0, gaussian_grad_factor, gaussian_w2),
-    "wendland": Smoothing("wendland", wendland_w, wendland_dw, 2.0, wendland_grad_factor, wendland_w2),
+    "gaussian": Smoothing("gaussian", gaussian_w, gaussian_dw, 3.0, gaussian_grad_factor, gaussian_w2,
+                          gaussian_w2_grad_factor),
+    "wendland": Smoothing("wendland", wendland_w, wendland_dw, 2.0, wendland_grad_factor, wendland_w2,
+                          wendland_w2_grad_factor),
 }
