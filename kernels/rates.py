@@ -19,7 +19,9 @@ The sum runs over fluid and ghost neighbours, read from the neighbour set in cel
 (kernels/cells.py): a particle's candidates are contiguous runs, one per grid row for the fluid
 and one for the ghosts, and the rates are written at cell-order positions. The kernel is specialised at compile time on the
 smoothing function, on whether the scene has viscosity (alpha or beta > 0), density diffusion
-(delta > 0) and bodies, so a scene pays only for the terms it uses. With bodies, the force each
+(delta > 0) and bodies, so a scene pays only for the terms it uses; and, for the last evaluation
+of a step in a scene with particle shifting, on taking the shifting's sums in the same pass
+(`shifting`: the terms of kernels/shifting.py, eq. 1-3 there, into their rows of the slice). With bodies, the force each
 fluid particle exchanges with a body's ghosts is also binned along the faces (bins of one dx):
 that is the wall pressure consistent with the body force. Those two sums go into row `slot` of
 their arrays, one row per slice of the fluid: Warp's CPU atomics are atomic within a launch, not

@@ -21,23 +21,26 @@ DT = 1.0e-4
 STEP_SCALE = 2.0 * H * SPEED * DT / DX
 
 
-def _shift_in_slices(sm, cs, n_fluid, radius, coefficient, x, v, rho, parts=3):
+def _shift_in_slices(sm, cs, n_fluid, radius, coefficient, x, v, rho, parts=3, shifting=True):
     """The solver's shifting launches over `parts` slices of the fluid: the rates pass with the
     shifting's sums (Solver.eval_rates of a step's last evaluation), then apply_shift
     (Solver.shift_particles), so that pairs across slices pass their shares through the rows,
-    onto the state arrays. Returns the rates the pass gave (drho/dt rows, acceleration rows)."""
+    onto the state arrays. Returns the rates the pass gave (drho/dt rows, acceleration rows);
+    `shifting` False: the rates pass alone, as every other evaluation runs it."""
     ranges = slices(n_fluid, parts)
     rows = len(ranges)
     sums = shifting_sums(rows, n_fluid, "cpu")
     written_end = wp.zeros(rows, dtype=int)
     rate_rows = [wp.zeros((rows, n_fluid), dtype=t) for t in (float, wp.vec2)]
-    kernel = continuity_momentum_kernel(sm, True, False, shifting=True)
+    kernel = continuity_momentum_kernel(sm, True, False, shifting=shifting)
     for k, (first, count) in enumerate(ranges):
         wp.launch(kernel, dim=count,
                   inputs=[cs, TaitEOS(), H, radius, 0.1, 0.0, 0.01, 0.0, wp.vec2(0.0, 0.0), *rate_rows,
                           wp.zeros(n_fluid, dtype=float), written_end, wp.zeros((rows, 1), dtype=wp.vec2),
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((rows, 1), dtype=wp.vec2),
                           sums, 1.0 / float(sm.w(DX, H)), k, first])
+    if not shifting:
+        return [r.numpy() for r in rate_rows]
     wp.launch(running_max, dim=1, inputs=[written_end])
     row_first = wp.array([first for first, _ in ranges], dtype=int)
     wp.launch(apply_shift, dim=n_fluid, inputs=[sums, row_first, written_end, cs, H, coefficient, DT, x, v, rho])
@@ -212,3 +215,26 @@ def test_the_kernel_sums_eq_1_to_3_over_the_fluid_and_the_ghosts():
                                atol=1e-3 * scale)
     np.testing.assert_allclose(got_rho[clear], want_rho[clear], rtol=0, atol=1e-3 * np.abs(want_rho - rho[:n_fluid]).max() + 1e-3)
     np.testing.assert_allclose(got_v[clear], want_v[clear], rtol=0, atol=1e-3 * np.abs(want_v - v[:n_fluid]).max() + 1e-6)
+
+
+def test_the_shifting_s_sums_leave_the_rates_of_their_pass_alone():
+    """The sums are taken in the rates pass of a step's last evaluation: that pass must give the
+    rates of the pass without them to the bit (a term of the shifting added to a rate, or a
+    shared variable overwritten, would show here), over a moving, jittered block with ghosts."""
+    rng = np.random.default_rng(3)
+    fluid = _block(width=0.15, height=0.1) + [0.0, 0.5 * DX]
+    fluid = fluid + rng.uniform(-0.2, 0.2, fluid.shape) * DX
+    x = np.vstack([fluid, fluid[fluid[:, 1] < 4 * DX] * [1.0, -1.0]])
+    n_fluid, n = len(fluid), len(x)
+    v = rng.normal(0.0, 1.0, (n, 2))
+    rho = 1000.0 * (1.0 + rng.uniform(-0.01, 0.01, n))
+    sm = SMOOTHING_FUNCTIONS["gaussian"]
+    radius = sm.support * H
+    nb, grid = neighbour_set(x, v=v, rho=rho, m=np.full(n, 1000.0 * DX * DX), radius=radius)
+    cs = in_cell_order(nb, x, radius, n_fluid=n_fluid)
+    state = [wp.array(np.asarray(a[:n_fluid], dtype=np.float32), dtype=t) for a, t in ((x, wp.vec2), (v, wp.vec2), (rho, float))]
+    fused = _shift_in_slices(sm, cs, n_fluid, radius, 6.0, *state, parts=4)
+    alone = _shift_in_slices(sm, cs, n_fluid, radius, 6.0, *state, parts=4, shifting=False)
+    assert np.abs(alone[0]).max() > 0.0 and np.abs(alone[1]).max() > 0.0
+    for got, want in zip(fused, alone):
+        np.testing.assert_array_equal(got, want)
