@@ -149,7 +149,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             div_r += d
                             grad_rho += gr
                             grad_v += gv
-                            if ghosts == 0:
+                            if ghosts == 0:  # b's terms: with V_a, the gradients' signs flipped, the rest kept
                                 g, n, d, gr, gv = concentration_terms(r_ab, grad_w, w_ratio, volume_a, d_rho, d_v)
                                 wp.atomic_sub(shift_sums.gradient, slot, b, g)
                                 wp.atomic_sub(shift_sums.inward, slot, b, n)
