@@ -89,3 +89,24 @@ def test_body_force_and_wall_pressure_do_not_depend_on_the_thread_count(tmp_path
     assert force.max() > 50.0  # N/m: the wedge is wet, the comparison means something
     np.testing.assert_array_equal(many["force"], one["force"])
     np.testing.assert_array_equal(many["wall_pressure"], one["wall_pressure"])
+
+
+def _shifted_state(threads: int):
+    scene = load_scene_file(scene_path("dambreak_square"), ["numerics.resolution=20/a", "numerics.shifting=6",
+                                                              f"numerics.cpu_threads={threads}"])
+    sim = Simulation(scene)
+    for _ in range(150):  # the column falls and spreads: the shift moves particles across slices
+        sim.advance()
+    return sim, [a.numpy().copy() for a in (sim.state.x, sim.state.v, sim.state.rho)]
+
+
+def test_the_particle_shifting_does_not_depend_on_the_thread_count():
+    """The shifting's sums are taken in the rates pass, a pair's share for its second particle
+    in the row of the slice: with one or two threads the shifted state is the same to the bit
+    (a row shared by the threads would lose shares and differ)."""
+    one, state_one = _shifted_state(1)
+    many, state_many = _shifted_state(2)
+    assert one.solver.has_shifting and many.solver.team is not None
+    assert np.abs(state_one[0] - one.model.initial_x).max() > 0.1 * one.model.dx  # the column has moved
+    for a, b in zip(state_one, state_many):
+        np.testing.assert_array_equal(a, b)
