@@ -121,7 +121,8 @@ class LaunchCache:
         """The recorded launches of `kernel` over the (first, count) ranges, one per non-empty
         range, whose last arguments are the range's first position, after the range's index
         where `slot`. A pass repeated with the same inputs and ranges (every step's) is
-        answered from the last call without looking at each slice."""
+        answered from the last call without looking at each slice, so the keys ("slice", i) of
+        `kernel` belong to this method: a prepare() with one of them would go unseen here."""
         last = self._sliced.get(kernel)
         if last is not None and last[1] == ranges and all(map(operator.is_, inputs, last[0])):
             return last[2]
