@@ -21,7 +21,9 @@ and one for the ghosts, and the rates are written at cell-order positions. The k
 smoothing function, on whether the scene has viscosity (alpha or beta > 0), density diffusion
 (delta > 0) and bodies, so a scene pays only for the terms it uses; and, for the last evaluation
 of a step in a scene with particle shifting, on taking the shifting's sums in the same pass
-(`shifting`: the terms of kernels/shifting.py, eq. 1-3 there, into their rows of the slice). With bodies, the force each
+(`shifting`: the terms of kernels/shifting.py, eq. 1-3 there, into their rows of the slice). The Gaussian's
+exp(-q^2) is read from `exp_table` (kernels/smoothing.py, `tabulated_exp`), as accurate as expf and
+cheaper in this loop. With bodies, the force each
 fluid particle exchanges with a body's ghosts is also binned along the faces (bins of one dx):
 that is the wall pressure consistent with the body force. Those two sums go into row `slot` of
 their arrays, one row per slice of the fluid: Warp's CPU atomics are atomic within a launch, not
@@ -51,7 +53,7 @@ from .shifting import ShiftingSums, concentration_terms
 @functools.cache
 def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, diffusion: bool = False,
                                shifting: bool = False):
-    grad_factor, w2_grad_factor = smoothing.grad_factor, smoothing.w2_grad_factor
+    grad_factor, w2_grad_factor = smoothing.grad_factor_tabulated, smoothing.w2_grad_factor_tabulated
 
     @wp.kernel(module="unique")
     def continuity_momentum(
@@ -74,6 +76,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         wall_force: wp.array2d(dtype=wp.vec2),
         shift_sums: ShiftingSums,
         inv_w_dx: float,
+        exp_table: wp.array(dtype=float),
         slot: int,
         first: int,
     ):
@@ -111,9 +114,9 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                     if r2 < radius2:
                         w_ab = float(0.0)  # W itself: only the shifting's anti-clumping term needs it
                         if wp.static(shifting):
-                            w_ab, grad_factor_ab = wp.static(w2_grad_factor)(r2, h)
+                            w_ab, grad_factor_ab = wp.static(w2_grad_factor)(r2, h, exp_table)
                         else:
-                            grad_factor_ab = wp.static(grad_factor)(r2, h)
+                            grad_factor_ab = wp.static(grad_factor)(r2, h, exp_table)
                         grad_w = r_ab * grad_factor_ab
                         m_b = cs.m[b]
                         rho_b = cs.rho[b]

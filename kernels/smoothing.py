@@ -1,14 +1,20 @@
 """SPH smoothing functions W(r, h) and their radial derivatives dW/dr, in 2D.
 
-Each smoothing function is a small record (`Smoothing`) holding two `wp.func` and its support
+Each smoothing function is a small record (`Smoothing`) holding its `wp.func` and its support
 radius in units of h, so a kernel factory can specialise a Warp kernel on it at compile time
 (no branch on the choice inside the neighbour loop).
+
+The rates pass, the hottest loop, takes the Gaussian's exp(-q^2) from a table of 257 values and
+a cubic (`tabulated_exp`, `*_tabulated`): within 2e-7 of exp (float32's own expf is within the
+same), and 8-10 % shorter a pass than the call to expf (measured: docs/report.md). The other
+passes keep wp.exp.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import warp as wp
 
 # Truncated Gaussian (paper eq. 4): cut at q = 3 and shifted so that W(3h) = 0, renormalised.
@@ -68,6 +74,45 @@ def gaussian_w2_grad_factor(r2: float, h: float):
     return (e - GAUSSIAN_EXP9) * (GAUSSIAN_NORM / (h * h)), e * (-2.0 * GAUSSIAN_NORM / (h * h * h * h))
 
 
+# exp(-q^2) for q^2 in [0, 9]: exp(-k STEP) from a table times the series of exp(-f) to f^3,
+# f = q^2 - k STEP in [0, STEP). STEP = 9/256 is exact in binary, so k STEP and f are exact, and
+# the series' remainder f^4/24 < 6.4e-8 is below float32's half ulp.
+EXP_TABLE_STEP = wp.constant(9.0 / 256.0)
+EXP_TABLE_SIZE = 258  # k = 0..256 (q^2 = 9 itself) and one spare
+
+
+def exp_table() -> np.ndarray:
+    """exp(-k STEP), k = 0 .. 257, in float32: the argument `tabulated_exp` reads."""
+    return np.exp(-np.arange(EXP_TABLE_SIZE) * (9.0 / 256.0)).astype(np.float32)
+
+
+@wp.func
+def tabulated_exp(q2: float, table: wp.array(dtype=float)) -> float:
+    """exp(-q2) for 0 <= q2 <= 9, within 2e-7 relative (tests/unit/test_smoothing.py)."""
+    k = int(q2 * (1.0 / EXP_TABLE_STEP))
+    f = q2 - float(k) * EXP_TABLE_STEP
+    return table[k] * (1.0 - f * (1.0 - f * (0.5 - f * (1.0 / 6.0))))
+
+
+@wp.func
+def gaussian_grad_factor_tabulated(r2: float, h: float, table: wp.array(dtype=float)) -> float:
+    """gaussian_grad_factor with exp(-q^2) from the table."""
+    q2 = r2 * (1.0 / (h * h))
+    if q2 >= 9.0:
+        return 0.0
+    return tabulated_exp(q2, table) * (-2.0 * GAUSSIAN_NORM / (h * h * h * h))
+
+
+@wp.func
+def gaussian_w2_grad_factor_tabulated(r2: float, h: float, table: wp.array(dtype=float)):
+    """gaussian_w2_grad_factor with exp(-q^2) from the table."""
+    q2 = r2 * (1.0 / (h * h))
+    if q2 >= 9.0:
+        return 0.0, 0.0
+    e = tabulated_exp(q2, table)
+    return (e - GAUSSIAN_EXP9) * (GAUSSIAN_NORM / (h * h)), e * (-2.0 * GAUSSIAN_NORM / (h * h * h * h))
+
+
 @wp.func
 def wendland_w(r: float, h: float) -> float:
     """Wendland C2: 7/(4 pi h^2) (1 - q/2)^4 (2q + 1), q = r/h < 2."""
@@ -110,6 +155,17 @@ def wendland_w2_grad_factor(r2: float, h: float):
     return wendland_w2(r2, h), wendland_grad_factor(r2, h)
 
 
+@wp.func
+def wendland_grad_factor_tabulated(r2: float, h: float, table: wp.array(dtype=float)) -> float:
+    """wendland_grad_factor (a polynomial: no table to read)."""
+    return wendland_grad_factor(r2, h)
+
+
+@wp.func
+def wendland_w2_grad_factor_tabulated(r2: float, h: float, table: wp.array(dtype=float)):
+    return wendland_w2(r2, h), wendland_grad_factor(r2, h)
+
+
 @dataclass(frozen=True)
 class Smoothing:
     name: str
@@ -119,11 +175,14 @@ class Smoothing:
     grad_factor: object  # wp.func (r^2, h) -> (dW/dr) / r
     w2: object  # wp.func (r^2, h) -> W
     w2_grad_factor: object  # wp.func (r^2, h) -> (W, (dW/dr) / r), the same values as w2 and grad_factor
+    # the same two of (r^2, h, table), the table an array of `exp_table()` (read by the Gaussian's)
+    grad_factor_tabulated: object
+    w2_grad_factor_tabulated: object
 
 
 SMOOTHING_FUNCTIONS = {
     "gaussian": Smoothing("gaussian", gaussian_w, gaussian_dw, 3.0, gaussian_grad_factor, gaussian_w2,
-                          gaussian_w2_grad_factor),
+                          gaussian_w2_grad_factor, gaussian_grad_factor_tabulated, gaussian_w2_grad_factor_tabulated),
     "wendland": Smoothing("wendland", wendland_w, wendland_dw, 2.0, wendland_grad_factor, wendland_w2,
-                          wendland_w2_grad_factor),
+                          wendland_w2_grad_factor, wendland_grad_factor_tabulated, wendland_w2_grad_factor_tabulated),
 }

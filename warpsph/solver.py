@@ -12,7 +12,7 @@ import warp as wp
 
 from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
-from .kernels import ghosts, mls, rates, reduce, shifting, viscosity
+from .kernels import ghosts, mls, rates, reduce, shifting, smoothing, viscosity
 from .kernels.neighbours import NeighbourSet
 from .launches import LaunchCache, ThreadTeam, host_reader, run_slices, slices
 from .model import Model
@@ -53,6 +53,7 @@ class Solver:
             self.laminar_kernel = viscosity.laminar_viscosity_kernel(sm, no_slip=model.scene.tank.no_slip)
             # explicit diffusion limit of the laminar term, dt <= 0.125 h^2 / nu (Morris et al. 1997)
             self.dt_viscous = 0.125 * model.h * model.h / self.nu
+        self.exp_table = wp.array(smoothing.exp_table(), dtype=float, device=dev)  # the rates pass's exp(-q^2)
         self.mls_kernel = mls.mls_density_kernel(sm)
         self.has_shifting = model.scene.numerics.shifting > 0.0
         self.inv_w_at_dx = 0.0
@@ -137,7 +138,7 @@ class Solver:
         inputs = [cell_ordered, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
                   self.drho_rows, self.acc_rows, self.signal_speed, self.written_end, self.body_force_rows, self.body_faces,
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows, self.shifting_sums,
-                  self.inv_w_at_dx]
+                  self.inv_w_at_dx, self.exp_table]
         with_shifting = self.has_shifting and last_of_step
         self._launch_sliced(self.rates_shifting_kernel if with_shifting else self.rates_kernel, inputs, slot=True)
         self._shifting_sums_taken = with_shifting

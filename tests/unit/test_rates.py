@@ -9,7 +9,7 @@ from warpsph.kernels.eos import TaitEOS, tait_pressure  # noqa: F401
 from warpsph.kernels.rates import continuity_momentum_kernel, sum_rate_rows
 from warpsph.kernels.shifting import shifting_sums
 from warpsph.kernels.reduce import running_max
-from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
+from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS, exp_table
 from sph_fixtures import in_cell_order, neighbour_set
 
 
@@ -43,7 +43,7 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
         wp.launch(kernel, dim=int(last - first),
                   inputs=[cs, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), *rows, signal, written_end, bf,
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((slices, 1), dtype=wp.vec2),
-                          shifting_sums(slices, 1, "cpu"), 0.0, slot, int(first)])
+                          shifting_sums(slices, 1, "cpu"), 0.0, wp.array(exp_table(), dtype=float), slot, int(first)])
     wp.launch(running_max, dim=1, inputs=[written_end])
     dt_min = wp.full(1, 1.0e30, dtype=float)
     wp.launch(sum_rate_rows, dim=n, inputs=[*rows, row_first, written_end, cs.index, wp.vec2(*gravity), signal, h,

@@ -9,7 +9,7 @@ from warpsph.bodies import empty_faces
 from warpsph.kernels.eos import TaitEOS
 from warpsph.kernels.rates import continuity_momentum_kernel
 from warpsph.kernels.shifting import apply_shift, shifting_sums
-from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
+from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS, exp_table
 from warpsph.launches import slices
 from sph_fixtures import in_cell_order, neighbour_set
 
@@ -38,7 +38,7 @@ def _shift_in_slices(sm, cs, n_fluid, radius, coefficient, x, v, rho, parts=3, s
                   inputs=[cs, TaitEOS(), H, radius, 0.1, 0.0, 0.01, 0.0, wp.vec2(0.0, 0.0), *rate_rows,
                           wp.zeros(n_fluid, dtype=float), written_end, wp.zeros((rows, 1), dtype=wp.vec2),
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((rows, 1), dtype=wp.vec2),
-                          sums, 1.0 / float(sm.w(DX, H)), k, first])
+                          sums, 1.0 / float(sm.w(DX, H)), wp.array(exp_table(), dtype=float), k, first])
     if not shifting:
         return [r.numpy() for r in rate_rows]
     wp.launch(running_max, dim=1, inputs=[written_end])

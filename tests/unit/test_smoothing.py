@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS
+from warpsph.kernels.smoothing import SMOOTHING_FUNCTIONS, exp_table, tabulated_exp
 from warpsph.initial import lattice
 from warpsph.kernels.probes import shepard_pressure_kernel
 from sph_fixtures import in_cell_order, neighbour_set
@@ -46,6 +46,26 @@ def test_forms_of_r_squared_match_the_functions_of_r(name):
     np.testing.assert_allclose(w2.numpy(), w, rtol=2e-5, atol=1e-6 * w.max())
     np.testing.assert_allclose(grad.numpy(), dw / r32, rtol=2e-5, atol=1e-6 * np.abs(dw / r32).max())
     assert np.all(grad.numpy()[r >= sm.support * h] == 0.0) and np.all(w2.numpy()[r >= sm.support * h] == 0.0)
+
+
+def test_tabulated_exp_is_as_accurate_as_expf():
+    """The rates pass's exp(-q^2) from the table and its cubic is within 2.5e-7 of exp over the
+    support, q^2 in [0, 9], like float32's expf (max 2.0e-7 here); a series cut one term
+    shorter (f^2) misses by 7e-6, a table read one entry off by 3.5 %."""
+    @wp.kernel(module="unique")
+    def evaluate(q2: wp.array(dtype=float), table: wp.array(dtype=float), e: wp.array(dtype=float),
+                 e_call: wp.array(dtype=float)):
+        i = wp.tid()
+        e[i] = tabulated_exp(q2[i], table)
+        e_call[i] = wp.exp(-q2[i])
+
+    q2 = np.concatenate([np.random.default_rng(1).uniform(0.0, 9.0, 200_000), np.arange(257) * (9.0 / 256.0),
+                         [9.0]]).astype(np.float32)
+    e, e_call = wp.zeros(len(q2), dtype=float), wp.zeros(len(q2), dtype=float)
+    wp.launch(evaluate, dim=len(q2), inputs=[wp.array(q2, dtype=float), wp.array(exp_table(), dtype=float), e, e_call])
+    exact = np.exp(-q2.astype(np.float64))
+    assert np.abs(e.numpy() / exact - 1.0).max() < 2.5e-7
+    assert np.abs(e_call.numpy() / exact - 1.0).max() < 2.5e-7
 
 
 def gaussian_reference(r, h):
