@@ -68,13 +68,12 @@ def in_cell_order(nb, x, radius, eos=None, cells_margin=1, n_fluid=None, device=
     cell_ordered_like."""
     from warpsph.initial import tait_b
     from warpsph.kernels.eos import TaitEOS
-    from warpsph.neighbours import order_by_cell
+    from warpsph.neighbours import CellSort, order_by_cell
 
     if eos is None:
         eos = TaitEOS()
         eos.rho0, eos.gamma, eos.c0, eos.b = 1000.0, 7.0, 20.0, tait_b(1000.0, 20.0, 7.0)
     n = len(x)
     cs = cell_ordered_like(x, radius, cells_margin, device)
-    order_by_cell(nb, n, n if n_fluid is None else n_fluid, eos, cs, wp.zeros(n, dtype=int, device=device),
-                  wp.zeros_like(cs.start))
+    order_by_cell(nb, n, n if n_fluid is None else n_fluid, eos, cs, CellSort(cs, n))
     return cs

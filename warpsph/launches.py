@@ -162,6 +162,37 @@ def host_reader(array: wp.array):
     return array.numpy
 
 
+def host_filler(array: wp.array):
+    """A function `fill(value)` that sets every element of `array` to value, for the counters and
+    limits a step resets: on the CPU through a numpy view made once (Warp's zero_ and fill_ check
+    their arguments and the capture state first, 5-20 microseconds a call, several calls a step);
+    elsewhere fill_. The array must not be reallocated while the function is in use."""
+    if array.device.is_cpu:
+        return array.numpy().fill
+    return array.fill_
+
+
+def _native_int_scan():
+    """Warp's native inclusive/exclusive scan of int32 on the host, or None where this Warp has
+    it elsewhere (it is what wp.utils.array_scan calls for a CPU array, after its checks)."""
+    context = getattr(getattr(wp, "_src", None), "context", None)
+    core = getattr(getattr(context, "runtime", None), "core", None)
+    return getattr(core, "wp_array_scan_int_host", None)
+
+
+def inclusive_scan(source: wp.array, dest: wp.array):
+    """A function that writes the inclusive prefix sum of the int32 array `source` into `dest`
+    (same size, contiguous): on the CPU Warp's native scan called directly, which spares
+    wp.utils.array_scan's ~25 microseconds of checks a call; elsewhere array_scan. The arrays
+    must not be reallocated while the function is in use."""
+    native = _native_int_scan() if source.device.is_cpu else None
+    if (native is None or source.dtype != wp.int32 or dest.dtype != wp.int32 or source.size != dest.size
+            or not (source.is_contiguous and dest.is_contiguous) or source.device != dest.device):
+        return functools.partial(wp.utils.array_scan, source, dest, inclusive=True)
+    # (in, out, count, in stride, out stride, scalars per element, inclusive), as array_scan passes them
+    return functools.partial(native, source.ptr, dest.ptr, source.size, 4, 4, 1, True)
+
+
 class ThreadTeam:
     """The calling thread and `threads - 1` helper threads, which run recorded launches together:
     each takes the next launch until none is left. A helper waits on a raw lock of its own, so a

@@ -23,7 +23,7 @@ from .bodies import BodyState
 from .kernels import bodies as body_kernels
 from .kernels import boundary, cells, gather, ghosts
 from .kernels.neighbours import OWNER_FLUID, NeighbourSet
-from .launches import LaunchCache, host_reader, run_slices, slices
+from .launches import LaunchCache, host_filler, host_reader, inclusive_scan, run_slices, slices
 
 GHOST_GROWTH = 1.5
 
@@ -109,6 +109,7 @@ class NeighbourPipeline:
         self.launch = LaunchCache(model.device)
         self.ghost_counter = wp.zeros(1, dtype=int, device=model.device)
         self._read_ghost_counter = host_reader(self.ghost_counter)
+        self._clear_ghost_counter = host_filler(self.ghost_counter)
         self.n_ghost = 0
         self.n_body_ghost = 0
         self.builds = 0
@@ -146,8 +147,7 @@ class NeighbourPipeline:
         nb.face = wp.full(total, -1, dtype=int, device=dev)
         self._nb = nb
         self._cell_ordered = cell_ordered_set(self.cell_dims, self.cell_size, -self.model.radius, total, dev)
-        self.cell_keys = wp.zeros(total, dtype=int, device=dev)
-        self.bucket_counts = wp.zeros_like(self._cell_ordered.start)
+        self.cell_sort = CellSort(self._cell_ordered, total)
 
     @property
     def nb(self) -> NeighbourSet:
@@ -199,8 +199,8 @@ class NeighbourPipeline:
         self._order_by_cell()
 
     def _order_by_cell(self) -> None:
-        order_by_cell(self._nb, self.total, self.n_fluid, self.model.eos, self._cell_ordered, self.cell_keys,
-                      self.bucket_counts, self.launch, self.team)
+        order_by_cell(self._nb, self.total, self.n_fluid, self.model.eos, self._cell_ordered, self.cell_sort,
+                      self.launch, self.team)
 
     def reuse_once(self) -> None:
         """The arrays of the last build have not changed since (a probe sample just built the set
@@ -217,7 +217,7 @@ class NeighbourPipeline:
 
     def _mirror_bodies(self, body: BodyState) -> int:
         m = self.model
-        self.ghost_counter.zero_()
+        self._clear_ghost_counter(0)
         first = self.n_fluid + self.n_boundary
         self.launch(self.body_ghost_kernel, self.n_fluid,
                     [self._nb, self.body_faces, self.boundary_kind, body.pos, body.vel, m.radius, m.eos, m.gravity,
@@ -230,7 +230,7 @@ class NeighbourPipeline:
         if room < 0:
             return 0
         sources = self.n_fluid + n_body
-        self.ghost_counter.zero_()
+        self._clear_ghost_counter(0)
         self.launch(self.wall_ghost_kernel, sources,
                     [self._nb, sources, w.point, w.normal, w.no_slip, w.corner_first, w.corner_second, w.interior_lo,
                      w.interior_hi, m.radius, m.eos, m.gravity, self.ghost_counter, room])
@@ -259,23 +259,35 @@ def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, devic
     return cs
 
 
-def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, eos, cs: cells.CellOrderedSet, keys: wp.array,
-                  counts: wp.array, launch: LaunchCache | None = None, team=None) -> None:
+class CellSort:
+    """The counting sort's scratch for a CellOrderedSet `cs` of up to `capacity` particles: each
+    particle's bucket (`keys`), the buckets' sizes (`counts`), and the reset of the counts and
+    their scan into cs.start prepared once (launches.host_filler, inclusive_scan)."""
+
+    def __init__(self, cs: cells.CellOrderedSet, capacity: int):
+        self.keys = wp.zeros(capacity, dtype=int, device=cs.start.device)
+        self.counts = wp.zeros_like(cs.start)
+        self.clear_counts = host_filler(self.counts)
+        self.scan_counts = inclusive_scan(self.counts, cs.start)
+
+
+def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, eos, cs: cells.CellOrderedSet, sort: CellSort,
+                  launch: LaunchCache | None = None, team=None) -> None:
     """Copy the first `count` particles of nb (the fluid [0, n_fluid), then ghosts) into cs in
-    cell order, with their P/rho^2 and sound speed of the Tait `eos`. `keys`: scratch of `count`
-    ints, `counts`: scratch the size of cs.start; `launch`: a LaunchCache; `team`: a ThreadTeam
-    that shares the copy (the keys and the sort take too little time to gain from a hand-off).
+    cell order, with their P/rho^2 and sound speed of the Tait `eos`. `sort`: the CellSort of cs;
+    `launch`: a LaunchCache; `team`: a ThreadTeam that shares the copy (the keys and the sort
+    take too little time to gain from a hand-off).
 
     The sort is a counting sort by cell: the buckets' sizes, their offsets by Warp's native
     prefix sum (array_scan; the buckets cover the whole tank, most of them empty where the water
     is a column in a large tank, so a one-thread kernel's loop over them cost more than the rest
     of the sort), which gives their ends, then one stable scatter from the last particle back,
     which leaves their first positions in cs.start."""
-    launch = launch if launch is not None else LaunchCache(keys.device)
-    launch(cells.cell_keys, count, [nb, cs, n_fluid, keys])
-    counts.zero_()
-    launch(cells.count_in_buckets, count, [keys, counts])
-    wp.utils.array_scan(counts, cs.start, inclusive=True)  # each bucket's end
-    launch(cells.scatter_by_bucket, 1, [keys, count, cs.start, cs.index])  # and now its first position
+    launch = launch if launch is not None else LaunchCache(cs.start.device)
+    launch(cells.cell_keys, count, [nb, cs, n_fluid, sort.keys])
+    sort.clear_counts(0)
+    launch(cells.count_in_buckets, count, [sort.keys, sort.counts])
+    sort.scan_counts()  # each bucket's end
+    launch(cells.scatter_by_bucket, 1, [sort.keys, count, cs.start, cs.index])  # and now its first position
     run_slices(launch, team, cells.copy_in_cell_order, slices(count, team.threads if team is not None else 1),
                [nb, eos, cs])

@@ -14,7 +14,7 @@ from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
 from .kernels import ghosts, mls, rates, reduce, shifting, smoothing, viscosity
 from .kernels.neighbours import NeighbourSet
-from .launches import LaunchCache, ThreadTeam, host_reader, run_slices, slices
+from .launches import LaunchCache, ThreadTeam, host_filler, host_reader, run_slices, slices
 from .model import Model
 from .neighbours import NeighbourPipeline, Walls
 
@@ -88,10 +88,12 @@ class Solver:
         self.signal_speed = wp.zeros(n, dtype=float, device=dev)  # in cell order (kernels/rates.py)
         self.row_first = wp.array([first for first, _ in self.slices], dtype=int, device=dev)
         self.written_end = wp.zeros(rows, dtype=int, device=dev)
+        self._clear_written_end = host_filler(self.written_end)
         self.body_force_rows = wp.zeros((rows, self.body_force.shape[0]), dtype=wp.vec2, device=dev)
         self.wall_force_rows = wp.zeros((rows, self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
         self._read_dt_min = host_reader(self.dt_min)
+        self._reset_dt_min = host_filler(self.dt_min)
         # the shifting's rows (kernels/shifting.py), a placeholder where the scene has no shifting
         self.shifting_sums = shifting.shifting_sums(rows, n if self.has_shifting else 1, dev)
         self.rho_scratch = wp.zeros(n, dtype=float, device=dev)
@@ -130,7 +132,7 @@ class Solver:
         m = self.model
         num = m.scene.numerics
         self.neighbours.build(x, v, rho, body)
-        self.written_end.zero_()  # the rate rows themselves are cleared by sum_rate_rows
+        self._clear_written_end(0)  # the rate rows themselves are cleared by sum_rate_rows
         if self.has_bodies:
             self.body_force_rows.zero_()
             self.wall_force_rows.zero_()
@@ -144,7 +146,7 @@ class Solver:
         self._shifting_sums_taken = with_shifting
         self.launch(reduce.running_max, 1, [self.written_end])
         # one thread: split over two, this pass (bound by memory traffic) was not faster
-        self.dt_min.fill_(1.0e30)
+        self._reset_dt_min(1.0e30)
         self.launch(rates.sum_rate_rows, self.n_fluid,
                     [self.drho_rows, self.acc_rows, self.row_first, self.written_end, cell_ordered.index, m.gravity,
                      self.signal_speed, m.h, self.drho_dt, self.accel, self.dt_min])

@@ -1,8 +1,10 @@
 """A replayed launch gives what wp.launch gives, also after its arguments or its size change."""
 import numpy as np
+import pytest
 import warp as wp
 
-from warpsph.launches import LaunchCache, host_reader
+from warpsph import launches
+from warpsph.launches import LaunchCache, host_filler, host_reader, inclusive_scan
 
 
 @wp.struct
@@ -132,3 +134,38 @@ def test_a_host_reader_sees_what_kernels_write_later():
     assert read()[0] == 7.0
     counter.assign(np.array([5.0], dtype=np.float32))  # a checkpoint's values, written in place
     assert read()[0] == 5.0
+
+
+@wp.kernel
+def add_one(values: wp.array(dtype=int)):
+    values[wp.tid()] += 1
+
+
+def test_a_host_filler_resets_what_kernels_wrote_since():
+    """The fill goes to the array the kernels read (a copy filled instead would fail this)."""
+    values = wp.zeros(4, dtype=int, device="cpu")
+    fill = host_filler(values)
+    launch = LaunchCache("cpu")
+    launch(add_one, 4, [values])
+    fill(7)
+    launch(add_one, 4, [values])
+    assert values.numpy().tolist() == [8, 8, 8, 8]
+    fill(0)
+    assert not values.numpy().any()
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_the_prepared_scan_is_array_scan_of_the_current_values(native, monkeypatch):
+    """The native call and the fallback (wp.utils.array_scan) both give the inclusive prefix sum of
+    what the source holds when called, not when prepared."""
+    if not native:
+        monkeypatch.setattr(launches, "_native_int_scan", lambda: None)
+    rng = np.random.default_rng(3)
+    source = wp.array(rng.integers(0, 9, 5000).astype(np.int32), dtype=int, device="cpu")
+    dest = wp.zeros(5000, dtype=int, device="cpu")
+    scan = inclusive_scan(source, dest)
+    assert (scan.func is wp.utils.array_scan) != native
+    for _ in range(2):
+        scan()
+        np.testing.assert_array_equal(dest.numpy(), np.cumsum(source.numpy()))
+        source.assign(rng.integers(0, 9, 5000).astype(np.int32))
