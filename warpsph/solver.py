@@ -47,6 +47,7 @@ class Solver:
             self.body_force_total = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
             self.body_accel = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
             self.body_impulse = wp.zeros(self.n_bodies, dtype=wp.vec2, device=dev)
+            self._clear_body_impulse = host_filler(self.body_impulse)
             self.force_factor = wp.vec2(*model.force_factor)
         self.nu = model.scene.fluid.viscosity
         if self.nu > 0.0:
@@ -91,6 +92,7 @@ class Solver:
         self._clear_written_end = host_filler(self.written_end)
         self.body_force_rows = wp.zeros((rows, self.body_force.shape[0]), dtype=wp.vec2, device=dev)
         self.wall_force_rows = wp.zeros((rows, self.wall_force.shape[0]), dtype=wp.vec2, device=dev)
+        self._clear_force_rows = [host_filler(a) for a in (self.body_force_rows, self.wall_force_rows)]
         self.dt_min = wp.zeros(1, dtype=float, device=dev)
         self._read_dt_min = host_reader(self.dt_min)
         self._reset_dt_min = host_filler(self.dt_min)
@@ -134,8 +136,8 @@ class Solver:
         self.neighbours.build(x, v, rho, body)
         self._clear_written_end(0)  # the rate rows themselves are cleared by sum_rate_rows
         if self.has_bodies:
-            self.body_force_rows.zero_()
-            self.wall_force_rows.zero_()
+            for clear in self._clear_force_rows:
+                clear(0)
         cell_ordered = self.neighbours.cell_ordered
         inputs = [cell_ordered, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
                   self.drho_rows, self.acc_rows, self.signal_speed, self.written_end, self.body_force_rows, self.body_faces,
@@ -212,7 +214,7 @@ class Solver:
                         [x, v, self.walls.point, self.walls.normal, self.walls.interior_lo, self.walls.interior_hi,
                          self.wall_reflections])
         if self.has_bodies:
-            self.body_impulse.zero_()
+            self._clear_body_impulse(0)
             self.launch(body_kernels.reflect_out_of_bodies, self.n_fluid,
                         [x, v, self.body_faces, body.pos, body.vel, self.neighbours.masses, self.body_impulse, self.body_reflections])
             self.launch(body_kernels.apply_body_impulse, self.n_bodies,
