@@ -42,6 +42,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from tables import cpu_model, markdown_table, read_table, update_table
@@ -220,11 +221,14 @@ def parse_setting(text: str) -> tuple[str, list[str]]:
 
 
 def machine() -> dict:
+    """What every row of this invocation records: the machine, Warp, the commit, and the
+    invocation's start (UTC), so that speed ratios pair only runs of one invocation."""
     import warp as wp
 
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip()
-    return {"cpu": cpu_model(), "cores": os.cpu_count(), "warp": wp.config.version, "commit": commit}
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "warp": wp.config.version, "commit": commit,
+            "invocation": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
 
 
 def main(argv=None) -> int:
@@ -307,17 +311,23 @@ def _num(value) -> float | None:
         return None
 
 
+def _invocation(row: dict) -> str:
+    """The row's invocation (machine()); empty for rows written before the column existed."""
+    return row.get("invocation") or ""
+
+
 def speed_ratios(table: list[dict]) -> list[dict]:
     """Each row's particle-steps/s over the baseline row's of the same scene, resolution and extra
-    sets (the baseline: any version other than this checkout and PySPH). Where both rows list
-    the same number of rounds (--repeat), the ratio is the median of the rounds' own ratios
-    (each round's runs saw the same stretch of the machine; with --interleave the same moments),
-    and `speed_ratio_rounds` lists them."""
-    base = {(r["scene"], r["resolution"], r["extra"]): r for r in table
+    sets, measured in the same invocation (the baseline: any version other than this checkout and
+    PySPH; a row whose baseline run was replaced by a later invocation's gets no ratio: the two
+    saw different machines). Where both rows list the same number of rounds (--repeat), the ratio
+    is the median of the rounds' own ratios (each round's runs saw the same stretch of the
+    machine; with --interleave the same moments), and `speed_ratio_rounds` lists them."""
+    base = {(r["scene"], r["resolution"], r["extra"], _invocation(r)): r for r in table
             if r["version"] not in ("this checkout", "PySPH 1.0b2")}
     out = []
     for r in table:
-        b = base.get((r["scene"], r["resolution"], r["extra"]))
+        b = base.get((r["scene"], r["resolution"], r["extra"], _invocation(r)))
         if b is None or r is b:
             continue
         row = {"scene": r["scene"], "resolution": r["resolution"], "extra": r["extra"], "setting": r["setting"],
@@ -356,7 +366,8 @@ def time_to_slamming_pressure(table: list[dict]) -> list[dict]:
 def slamming_pressure_over_extras(table: list[dict]) -> list[dict]:
     """Per version and setting, the cheapest wedge15 run with its P2 peak within 15 % of the MLM
     over every extra set it ran with (a resolution, shifting, the short slam-only run: what a user
-    could have chosen), and how many times shorter that is than the baseline's cheapest."""
+    could have chosen), and how many times shorter that is than the baseline's cheapest where the two
+    ran in one invocation."""
     best: dict = {}
     for r in table:
         if r["scene"] == "wedge15" and _num(r.get("P2_err")) is not None and abs(float(r["P2_err"])) <= P2_TOLERANCE:
@@ -369,7 +380,7 @@ def slamming_pressure_over_extras(table: list[dict]) -> list[dict]:
         row = {"version": version, "setting": setting, "cheapest_run": f"{r['resolution']} /m {r['extra']}".strip(),
                "wall_min": round(float(r["wall_s"]) / 60, 2), "P2_kPa": r["P2_kPa"], "P2_err": r["P2_err"],
                "baseline_wall_over_wall": "", "ratio_rounds": ""}
-        if len(baseline) == 1 and version == "this checkout":
+        if len(baseline) == 1 and version == "this checkout" and _invocation(r) == _invocation(baseline[0]):
             b = baseline[0]
             # the same run in the same rounds: the median of the rounds' own ratios, as speed_ratios
             rounds = _round_ratios(r, b) if (r["resolution"], r["extra"]) == (b["resolution"], b["extra"]) else None
