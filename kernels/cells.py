@@ -23,6 +23,28 @@ CELLS_PER_RADIUS = wp.constant(2)
 
 
 @wp.struct
+class Motion:
+    """A particle's position and velocity, side by side: the pair loops read both of a
+    neighbour through one address computation (with PairState, the rates pass 2-3 % shorter than
+    from six arrays, measured: docs/report.md)."""
+
+    x: wp.vec2
+    v: wp.vec2
+
+
+@wp.struct
+class PairState:
+    """What a pair term reads of a particle besides its motion, side by side for the same
+    reason: mass, density, P / rho^2 and the sound speed c (eq. 11, 12; the last two per particle,
+    so that the pair loop needs no power or division for them)."""
+
+    m: float
+    rho: float
+    p_over_rho2: float
+    c: float
+
+
+@wp.struct
 class CellOrderedSet:
     """Positions [0, n_fluid) hold the fluid, the rest the ghosts. start[k] is the first fluid
     position of cell k, start[n_cells + k] the first ghost position of cell k (n_cells = nx * ny,
@@ -35,13 +57,9 @@ class CellOrderedSet:
     ny: int
     start: wp.array(dtype=int)
     index: wp.array(dtype=int)
-    x: wp.array(dtype=wp.vec2)
-    v: wp.array(dtype=wp.vec2)
-    rho: wp.array(dtype=float)
+    motion: wp.array(dtype=Motion)
+    state: wp.array(dtype=PairState)
     p: wp.array(dtype=float)
-    m: wp.array(dtype=float)
-    p_over_rho2: wp.array(dtype=float)  # P / rho^2 and the sound speed c (eq. 11, 12), per particle,
-    c: wp.array(dtype=float)  # so that the pair loop needs no power or division for them
     owner: wp.array(dtype=int)
     face: wp.array(dtype=int)
 
@@ -124,14 +142,18 @@ def copy_in_cell_order(nb: NeighbourSet, eos: TaitEOS, cs: CellOrderedSet, first
     Launches may cover the positions from `first` on (one per CPU thread)."""
     j = wp.tid() + first
     i = cs.index[j]
-    cs.x[j] = planar(nb.x[i])
-    cs.v[j] = nb.v[i]
+    motion = Motion()
+    motion.x = planar(nb.x[i])
+    motion.v = nb.v[i]
+    cs.motion[j] = motion
     rho = nb.rho[i]
     p = nb.p[i]
-    cs.rho[j] = rho
+    state = PairState()
+    state.m = nb.m[i]
+    state.rho = rho
+    state.p_over_rho2 = p / (rho * rho)
+    state.c = tait_sound_speed_of_state(eos, rho, p)
+    cs.state[j] = state
     cs.p[j] = p
-    cs.m[j] = nb.m[i]
-    cs.p_over_rho2[j] = p / (rho * rho)
-    cs.c[j] = tait_sound_speed_of_state(eos, rho, p)
     cs.owner[j] = nb.owner[i]
     cs.face[j] = nb.face[i]

@@ -29,7 +29,7 @@ def mls_density_kernel(smoothing):
     def mls_density(cs: CellOrderedSet, h: float, radius: float,
                     rho_out: wp.array(dtype=float), used_shepard: wp.array(dtype=int), first: int):
         a = wp.tid() + first  # a fluid position in cell order; launches may cover a slice (one per CPU thread)
-        xa = cs.x[a]
+        xa = cs.motion[a].x
         # the six distinct entries of the symmetric A (p_0 = 1), each summed as (V_b W_ab)(p_i p_j)
         a00 = float(0.0)
         a01 = float(0.0)
@@ -46,14 +46,15 @@ def mls_density_kernel(smoothing):
             for row in range(row_first, row_end):
                 run_first, run_end = row_run(cs, ghosts, row, ix)
                 for b in range(run_first, run_end):
-                    r_ab = xa - cs.x[b]
+                    r_ab = xa - cs.motion[b].x
                     r2 = wp.dot(r_ab, r_ab)
                     if r2 < radius2:
                         w_ab = wp.static(w2)(r2, h)
                         px = r_ab[0] * inv_h
                         py = r_ab[1] * inv_h
-                        m_b = cs.m[b]
-                        vw = w_ab * m_b / cs.rho[b]
+                        state_b = cs.state[b]
+                        m_b = state_b.m
+                        vw = w_ab * m_b / state_b.rho
                         a00 += vw
                         a01 += vw * px
                         a02 += vw * py

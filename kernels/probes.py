@@ -35,10 +35,11 @@ def shepard_pressure_kernel(smoothing):
             for row in range(row_first, row_end):
                 run_first, run_end = row_run(cs, ghosts, row, ix)
                 for b in range(run_first, run_end):
-                    r_ab = xi - cs.x[b]
+                    r_ab = xi - cs.motion[b].x
                     r2 = wp.dot(r_ab, r_ab)
                     if r2 < radius2:
-                        vw = cs.m[b] / cs.rho[b] * wp.static(w)(wp.sqrt(r2), h)
+                        state_b = cs.state[b]
+                        vw = state_b.m / state_b.rho * wp.static(w)(wp.sqrt(r2), h)
                         coverage += vw
                         weighted += vw * cs.p[b]
         coverage_out[i] = coverage
@@ -95,7 +96,7 @@ def connected_extreme(
     (kernels/cells.py), so a sample needs no HashGrid; `connect_radius` must not exceed the
     support radius the set was ordered for."""
     a = wp.tid()
-    xa = cs.x[a]
+    xa = cs.motion[a].x
     if xa[0] < box_lo[0] or xa[0] > box_hi[0] or xa[1] < box_lo[1] or xa[1] > box_hi[1]:
         return
     r2max = connect_radius * connect_radius
@@ -104,7 +105,7 @@ def connected_extreme(
     for row in range(row_first, row_end):
         run_first, run_end = row_run(cs, 0, row, ix)  # the fluid's run of the row
         for b in range(run_first, run_end):
-            d = xa - cs.x[b]
+            d = xa - cs.motion[b].x
             if b != a and wp.dot(d, d) < r2max:
                 wp.atomic_max(extreme, 0, xa[axis])
                 return

@@ -81,12 +81,14 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         first: int,
     ):
         a = wp.tid() + first  # a position in cell order; launches may cover a slice (one per CPU thread)
-        xa = cs.x[a]
-        va = cs.v[a]
-        rho_a = cs.rho[a]
-        m_a = cs.m[a]
-        pa_term = cs.p_over_rho2[a]
-        c_a = cs.c[a]
+        motion_a = cs.motion[a]
+        xa = motion_a.x
+        va = motion_a.v
+        state_a = cs.state[a]
+        rho_a = state_a.rho
+        m_a = state_a.m
+        pa_term = state_a.p_over_rho2
+        c_a = state_a.c
         radius2 = radius * radius
         eps_h2 = eps * h * h
         diffusion_scale = 2.0 * delta * h * eos.c0
@@ -109,7 +111,8 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
             for row in range(row_first, row_end):
                 run_first, run_end = row_run_after(cs, ghosts, row, ix, a)  # a fluid pair once
                 for b in range(run_first, run_end):
-                    r_ab = xa - cs.x[b]
+                    motion_b = cs.motion[b]
+                    r_ab = xa - motion_b.x
                     r2 = wp.dot(r_ab, r_ab)
                     if r2 < radius2:
                         w_ab = float(0.0)  # W itself: only the shifting's anti-clumping term needs it
@@ -118,9 +121,10 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                         else:
                             grad_factor_ab = wp.static(grad_factor)(r2, h, exp_table)
                         grad_w = r_ab * grad_factor_ab
-                        m_b = cs.m[b]
-                        rho_b = cs.rho[b]
-                        u_ab = va - cs.v[b]
+                        state_b = cs.state[b]
+                        m_b = state_b.m
+                        rho_b = state_b.rho
+                        u_ab = va - motion_b.v
                         u_grad_w = wp.dot(u_ab, grad_w)
                         drho += m_b * u_grad_w
                         diffusion_ab = float(0.0)
@@ -131,14 +135,14 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                         ur = wp.dot(u_ab, r_ab)
                         mu = h * ur / (r2 + eps_h2)
                         mu_abs = wp.abs(mu)
-                        coef = pa_term + cs.p_over_rho2[b]
+                        coef = pa_term + state_b.p_over_rho2
                         if wp.static(viscosity):
                             # eq. 12 acts on approaching pairs only (u_ab . r_ab < 0, i.e. mu < 0). With
                             # mu clamped to <= 0 it vanishes for the others without a branch: whether a
                             # pair approaches is a coin toss the CPU mispredicts, which cost more than
                             # the division this evaluates for every pair
                             mu_in = wp.min(mu, 0.0)
-                            c_ab = 0.5 * (c_a + cs.c[b])
+                            c_ab = 0.5 * (c_a + state_b.c)
                             coef += (-alpha * c_ab * mu_in + beta * mu_in * mu_in) / (0.5 * (rho_a + rho_b))
                         force_ab = coef * grad_w  # per unit mass of each side
                         acc -= m_b * force_ab
@@ -167,7 +171,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             wp.atomic_add(acc_rows, slot, b, m_a * force_ab)
                             # b's limit, c_b + |mu_ab|, is taken here: the step needs only the smallest
                             # limit of all, so no row has to carry it to b
-                            signal = wp.max(signal, wp.max(c_a, cs.c[b]) + mu_abs)
+                            signal = wp.max(signal, wp.max(c_a, state_b.c) + mu_abs)
                             last_b = wp.max(last_b, b)
                         else:
                             signal = wp.max(signal, c_a + mu_abs)  # a ghost has no time step of its own
@@ -179,7 +183,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                                     f_ab = -m_a * m_b * force_ab
                                     wp.atomic_sub(body_force, slot, k, f_ab)
                                     f = cs.face[b]
-                                    mid = 0.5 * (xa + cs.x[b])
+                                    mid = 0.5 * (xa + motion_b.x)
                                     s = wp.dot(mid - (body_pos[k] + faces.p0[f]), faces.tangent[f])
                                     i = wp.clamp(int(wp.floor(s / faces.bin_width)), 0, faces.bin_count[f] - 1)
                                     wp.atomic_sub(wall_force, slot, faces.bin_first[f] + i, f_ab)

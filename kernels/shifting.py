@@ -101,7 +101,7 @@ def apply_shift(sums: ShiftingSums, row_first: wp.array(dtype=int), written_end:
         sums.div_r[row, j] = 0.0
         sums.grad_rho[row, j] = wp.vec2(0.0, 0.0)
         sums.grad_v[row, j] = wp.mat22(0.0)
-    shift = -(coefficient * h * wp.length(cs.v[j]) * dt) * gradient
+    shift = -(coefficient * h * wp.length(cs.motion[j].v) * dt) * gradient
     if div_r < FREE_SURFACE_DIV_R:
         inward_length = wp.length(inward)
         if inward_length > 0.0:

@@ -253,8 +253,8 @@ def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, devic
     cs.nx, cs.ny = int(dims[0]), int(dims[1])
     cs.start = wp.zeros(2 * cs.nx * cs.ny + 1, dtype=int, device=device)
     cs.index = wp.zeros(capacity, dtype=int, device=device)
-    for name, dtype in (("x", wp.vec2), ("v", wp.vec2), ("rho", float), ("p", float), ("m", float), ("p_over_rho2", float),
-                        ("c", float), ("owner", int), ("face", int)):
+    for name, dtype in (("motion", cells.Motion), ("state", cells.PairState), ("p", float), ("owner", int),
+                        ("face", int)):
         setattr(cs, name, wp.zeros(capacity, dtype=dtype, device=device))
     return cs
 

@@ -18,7 +18,8 @@ def test_cell_order_is_a_stable_sort_by_cell_with_the_fluid_first():
     n, n_ghost, radius = 300, 80, 0.06
     x = rng.uniform(0.0, 1.0, (n + n_ghost, 2))
     rho, p = 1000.0 + rng.uniform(-5, 5, len(x)), rng.uniform(0, 100, len(x))
-    nb, _grid = neighbour_set(x, rho=rho, p=p, radius=radius)
+    v, m = rng.normal(0, 1, (len(x), 2)), rng.uniform(0.5, 1.5, len(x))
+    nb, _grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
     owner = np.full(len(x), -1, dtype=np.int32)
     owner[n:] = int(OWNER_WALL)
     nb.owner = wp.array(owner, dtype=int)
@@ -44,10 +45,13 @@ def test_cell_order_is_a_stable_sort_by_cell_with_the_fluid_first():
         assert np.all(np.diff(index[key == k]) > 0)
     start = cs.start.numpy()
     np.testing.assert_array_equal(start, np.searchsorted(key, np.arange(2 * n_cells + 1)))
-    np.testing.assert_allclose(cs.x.numpy()[:len(x)], x[index], rtol=1e-6)
+    motion, state = cs.motion.numpy()[:len(x)], cs.state.numpy()[:len(x)]
+    np.testing.assert_allclose(motion["x"], x[index], rtol=1e-6)
+    np.testing.assert_allclose(motion["v"], v[index], rtol=1e-6)
+    np.testing.assert_allclose(state["m"], m[index], rtol=1e-6)
     np.testing.assert_array_equal(cs.owner.numpy()[:len(x)], owner[index])
     np.testing.assert_array_equal(cs.face.numpy()[:len(x)], face[index])
-    np.testing.assert_allclose(cs.rho.numpy()[:len(x)], rho[index], rtol=1e-6)
+    np.testing.assert_allclose(state["rho"], rho[index], rtol=1e-6)
     np.testing.assert_allclose(cs.p.numpy()[:len(x)], p[index], rtol=1e-6)
-    np.testing.assert_allclose(cs.p_over_rho2.numpy()[:len(x)], p[index] / rho[index] ** 2, rtol=1e-5)
+    np.testing.assert_allclose(state["p_over_rho2"], p[index] / rho[index] ** 2, rtol=1e-5)
 

@@ -56,7 +56,7 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     signal_of[order] = signal.numpy()[:n]
     if with_dt:
         c = np.empty(n)
-        c[order] = cs.c.numpy()[:n]
+        c[order] = cs.state.numpy()["c"][:n]
         return (*out, signal_of, c, float(dt_min.numpy()[0]))
     return (*out, signal_of) if with_signal else out
 
@@ -262,7 +262,8 @@ def test_time_step_limit_sees_the_pairs_with_ghosts():
     s.eval_rates(st.x, st.v, st.rho)
     cs, n = s.neighbours.cell_ordered, s.n_fluid
     total = s.neighbours.total
-    x, v, c = (a.numpy()[:total].astype(np.float64) for a in (cs.x, cs.v, cs.c))
+    motion, state = cs.motion.numpy()[:total], cs.state.numpy()[:total]
+    x, v, c = (a.astype(np.float64) for a in (motion["x"], motion["v"], state["c"]))
     d = x[:n, None, :] - x[None, :, :]
     r2 = (d ** 2).sum(-1)
     u = v[:n, None, :] - v[None, :, :]
