@@ -34,7 +34,7 @@ Each fluid-fluid pair is evaluated once, by the lower position a < b: every term
 antisymmetric in (a, b) (grad_b W_ba = -grad_a W_ab, Pi_ab = Pi_ba, |mu_ab| = |mu_ba|,
 psi_ba = -psi_ab), so b gets its share with the mass m_a, which halves the arithmetic of the
 pair loop. A pair with a ghost is evaluated by its fluid particle alone. The rates therefore
-go into rows too (`drho_rows`, `acc_rows`: b may lie in another thread's slice),
+go into rows too (`rate_rows`, (drho/dt, du/dt) side by side: b may lie in another thread's slice),
 which `sum_rate_rows` adds up (and adds gravity to) after the launch; `written_end` records how
 far each row was written. On CUDA there is one row and
 the atomics do the work.
@@ -66,8 +66,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         eps: float,
         delta: float,
         gravity: wp.vec2,
-        drho_rows: wp.array2d(dtype=float),
-        acc_rows: wp.array2d(dtype=wp.vec2),
+        rate_rows: wp.array2d(dtype=wp.vec3),
         signal_speed: wp.array(dtype=float),
         written_end: wp.array(dtype=int),
         body_force: wp.array2d(dtype=wp.vec2),
@@ -167,8 +166,8 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             drho_b = m_a * u_grad_w
                             if wp.static(diffusion):
                                 drho_b -= diffusion_scale * (m_a / rho_a) * diffusion_ab
-                            wp.atomic_add(drho_rows, slot, b, drho_b)
-                            wp.atomic_add(acc_rows, slot, b, m_a * force_ab)
+                            share_b = m_a * force_ab
+                            wp.atomic_add(rate_rows, slot, b, wp.vec3(drho_b, share_b[0], share_b[1]))
                             # b's limit, c_b + |mu_ab|, is taken here: the step needs only the smallest
                             # limit of all, so no row has to carry it to b
                             signal = wp.max(signal, wp.max(c_a, state_b.c) + mu_abs)
@@ -189,8 +188,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                                     wp.atomic_sub(wall_force, slot, faces.bin_first[f] + i, f_ab)
         if wp.static(diffusion):
             drho += diffusion_scale * diffusion_sum
-        wp.atomic_add(drho_rows, slot, a, drho)
-        wp.atomic_add(acc_rows, slot, a, acc)
+        wp.atomic_add(rate_rows, slot, a, wp.vec3(drho, acc[0], acc[1]))
         if wp.static(shifting):
             wp.atomic_add(shift_sums.gradient, slot, a, gradient)
             wp.atomic_add(shift_sums.inward, slot, a, inward)
@@ -205,8 +203,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
 
 @wp.kernel
 def sum_rate_rows(
-    drho_rows: wp.array2d(dtype=float),
-    acc_rows: wp.array2d(dtype=wp.vec2),
+    rate_rows: wp.array2d(dtype=wp.vec3),
     row_first: wp.array(dtype=int),
     written_end: wp.array(dtype=int),
     index: wp.array(dtype=int),
@@ -233,14 +230,14 @@ def sum_rate_rows(
     that of h/(c_a + max_b |mu_ab|), to the bit. dt_min must be reset before the launch; its
     atomic minimum is safe in one CPU launch, and on CUDA."""
     j = wp.tid()
-    first, own = rows_reaching(j, row_first, written_end, drho_rows.shape[1])
+    first, own = rows_reaching(j, row_first, written_end, rate_rows.shape[1])
     drho = float(0.0)
     acc = wp.vec2(0.0, 0.0)
     for row in range(first, own + 1):
-        drho += drho_rows[row, j]
-        acc += acc_rows[row, j]
-        drho_rows[row, j] = 0.0
-        acc_rows[row, j] = wp.vec2(0.0, 0.0)
+        rates_j = rate_rows[row, j]
+        drho += rates_j[0]
+        acc += wp.vec2(rates_j[1], rates_j[2])
+        rate_rows[row, j] = wp.vec3(0.0)
     i = index[j]
     drho_dt[i] = drho
     f_a = acc + gravity

@@ -84,8 +84,7 @@ class Solver:
         self.accel = wp.zeros(n, dtype=wp.vec2, device=dev)
         self.body_force = wp.zeros(max(self.n_bodies, 1), dtype=wp.vec2, device=dev)
         rows = len(self.slices)
-        self.drho_rows = wp.zeros((rows, n), dtype=float, device=dev)
-        self.acc_rows = wp.zeros((rows, n), dtype=wp.vec2, device=dev)
+        self.rate_rows = wp.zeros((rows, n), dtype=wp.vec3, device=dev)  # (drho/dt, du/dt) per slice
         self.signal_speed = wp.zeros(n, dtype=float, device=dev)  # in cell order (kernels/rates.py)
         self.row_first = wp.array([first for first, _ in self.slices], dtype=int, device=dev)
         self.written_end = wp.zeros(rows, dtype=int, device=dev)
@@ -140,7 +139,7 @@ class Solver:
                 clear(0)
         cell_ordered = self.neighbours.cell_ordered
         inputs = [cell_ordered, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
-                  self.drho_rows, self.acc_rows, self.signal_speed, self.written_end, self.body_force_rows, self.body_faces,
+                  self.rate_rows, self.signal_speed, self.written_end, self.body_force_rows, self.body_faces,
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows, self.shifting_sums,
                   self.inv_w_at_dx, self.exp_table]
         with_shifting = self.has_shifting and last_of_step
@@ -150,7 +149,7 @@ class Solver:
         # one thread: split over two, this pass (bound by memory traffic) was not faster
         self._reset_dt_min(1.0e30)
         self.launch(rates.sum_rate_rows, self.n_fluid,
-                    [self.drho_rows, self.acc_rows, self.row_first, self.written_end, cell_ordered.index, m.gravity,
+                    [self.rate_rows, self.row_first, self.written_end, cell_ordered.index, m.gravity,
                      self.signal_speed, m.h, self.drho_dt, self.accel, self.dt_min])
         if self.has_bodies:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):

@@ -30,7 +30,7 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
     n = len(x)
     cs = in_cell_order(nb, x, radius, _eos(), cells_margin)
-    rows = [wp.zeros((slices, n), dtype=t) for t in (float, wp.vec2)]
+    rows = [wp.zeros((slices, n), dtype=wp.vec3)]
     drho = wp.zeros(n, dtype=float)
     acc = wp.zeros(n, dtype=wp.vec2)
     signal = wp.zeros(n, dtype=float)

@@ -25,13 +25,13 @@ def _shift_in_slices(sm, cs, n_fluid, radius, coefficient, x, v, rho, parts=3, s
     """The solver's shifting launches over `parts` slices of the fluid: the rates pass with the
     shifting's sums (Solver.eval_rates of a step's last evaluation), then apply_shift
     (Solver.shift_particles), so that pairs across slices pass their shares through the rows,
-    onto the state arrays. Returns the rates the pass gave (drho/dt rows, acceleration rows);
+    onto the state arrays. Returns the rates the pass gave (its rows of (drho/dt, du/dt));
     `shifting` False: the rates pass alone, as every other evaluation runs it."""
     ranges = slices(n_fluid, parts)
     rows = len(ranges)
     sums = shifting_sums(rows, n_fluid, "cpu")
     written_end = wp.zeros(rows, dtype=int)
-    rate_rows = [wp.zeros((rows, n_fluid), dtype=t) for t in (float, wp.vec2)]
+    rate_rows = [wp.zeros((rows, n_fluid), dtype=wp.vec3)]
     kernel = continuity_momentum_kernel(sm, True, False, shifting=shifting)
     for k, (first, count) in enumerate(ranges):
         wp.launch(kernel, dim=count,
@@ -235,6 +235,6 @@ def test_the_shifting_s_sums_leave_the_rates_of_their_pass_alone():
     state = [wp.array(np.asarray(a[:n_fluid], dtype=np.float32), dtype=t) for a, t in ((x, wp.vec2), (v, wp.vec2), (rho, float))]
     fused = _shift_in_slices(sm, cs, n_fluid, radius, 6.0, *state, parts=4)
     alone = _shift_in_slices(sm, cs, n_fluid, radius, 6.0, *state, parts=4, shifting=False)
-    assert np.abs(alone[0]).max() > 0.0 and np.abs(alone[1]).max() > 0.0
+    assert np.abs(alone[0][..., 0]).max() > 0.0 and np.abs(alone[0][..., 1:]).max() > 0.0  # drho/dt, du/dt
     for got, want in zip(fused, alone):
         np.testing.assert_array_equal(got, want)
