@@ -63,17 +63,6 @@ def gaussian_w2(r2: float, h: float) -> float:
     return (wp.exp(-q2) - GAUSSIAN_EXP9) * (GAUSSIAN_NORM / (h * h))
 
 
-@wp.func
-def gaussian_w2_grad_factor(r2: float, h: float):
-    """gaussian_w2 and gaussian_grad_factor of one r^2 from one exp (the same values to the bit):
-    the pass that needs both (the rates with the particle shifting) evaluates it once."""
-    q2 = r2 * (1.0 / (h * h))
-    if q2 >= 9.0:
-        return 0.0, 0.0
-    e = wp.exp(-q2)
-    return (e - GAUSSIAN_EXP9) * (GAUSSIAN_NORM / (h * h)), e * (-2.0 * GAUSSIAN_NORM / (h * h * h * h))
-
-
 # exp(-q^2) for q^2 in [0, 9]: exp(-k STEP) from a table times the series of exp(-f) to f^3,
 # f = q^2 - k STEP in [0, STEP). STEP = 9/256 is exact in binary, so k STEP and f are exact, and
 # the series' remainder f^4/24 < 6.4e-8 is below float32's half ulp.
@@ -105,7 +94,8 @@ def gaussian_grad_factor_tabulated(r2: float, h: float, table: wp.array(dtype=fl
 
 @wp.func
 def gaussian_w2_grad_factor_tabulated(r2: float, h: float, table: wp.array(dtype=float)):
-    """gaussian_w2_grad_factor with exp(-q^2) from the table."""
+    """W and (dW/dr) / r of eq. 4 from one r^2 and one tabulated exp: the pass that needs both
+    (the rates with the particle shifting) evaluates it once."""
     q2 = r2 * (1.0 / (h * h))
     if q2 >= 9.0:
         return 0.0, 0.0
@@ -150,12 +140,6 @@ def wendland_w2(r2: float, h: float) -> float:
 
 
 @wp.func
-def wendland_w2_grad_factor(r2: float, h: float):
-    """wendland_w2 and wendland_grad_factor of one r^2."""
-    return wendland_w2(r2, h), wendland_grad_factor(r2, h)
-
-
-@wp.func
 def wendland_grad_factor_tabulated(r2: float, h: float, table: wp.array(dtype=float)) -> float:
     """wendland_grad_factor (a polynomial: no table to read)."""
     return wendland_grad_factor(r2, h)
@@ -174,15 +158,15 @@ class Smoothing:
     support: float  # support radius / h
     grad_factor: object  # wp.func (r^2, h) -> (dW/dr) / r
     w2: object  # wp.func (r^2, h) -> W
-    w2_grad_factor: object  # wp.func (r^2, h) -> (W, (dW/dr) / r), the same values as w2 and grad_factor
-    # the same two of (r^2, h, table), the table an array of `exp_table()` (read by the Gaussian's)
+    # for the rates pass, of (r^2, h, table), the table an array of `exp_table()` (the Gaussian's
+    # read it): (dW/dr) / r, and (W, (dW/dr) / r) from one evaluation
     grad_factor_tabulated: object
     w2_grad_factor_tabulated: object
 
 
 SMOOTHING_FUNCTIONS = {
     "gaussian": Smoothing("gaussian", gaussian_w, gaussian_dw, 3.0, gaussian_grad_factor, gaussian_w2,
-                          gaussian_w2_grad_factor, gaussian_grad_factor_tabulated, gaussian_w2_grad_factor_tabulated),
+                          gaussian_grad_factor_tabulated, gaussian_w2_grad_factor_tabulated),
     "wendland": Smoothing("wendland", wendland_w, wendland_dw, 2.0, wendland_grad_factor, wendland_w2,
-                          wendland_w2_grad_factor, wendland_grad_factor_tabulated, wendland_w2_grad_factor_tabulated),
+                          wendland_grad_factor_tabulated, wendland_w2_grad_factor_tabulated),
 }

@@ -28,24 +28,36 @@ def _eval(sm, r, h):
 @pytest.mark.parametrize("name", ["gaussian", "wendland"])
 def test_forms_of_r_squared_match_the_functions_of_r(name):
     """The pair loops' W(r^2) and (dW/dr)/r from r^2 are W and dW/dr divided by r, to float32
-    round-off, inside the support and zero beyond it."""
+    round-off, inside the support and zero beyond it; so are the rates pass's forms with the
+    Gaussian's exp from the table."""
     sm = SMOOTHING_FUNCTIONS[name]
 
     @wp.kernel(module="unique")
-    def evaluate(r: wp.array(dtype=float), h: float, w: wp.array(dtype=float), g: wp.array(dtype=float)):
+    def evaluate(r: wp.array(dtype=float), h: float, table: wp.array(dtype=float), w: wp.array(dtype=float),
+                 g: wp.array(dtype=float), g_tab: wp.array(dtype=float), w_both: wp.array(dtype=float),
+                 g_both: wp.array(dtype=float)):
         i = wp.tid()
         w[i] = wp.static(sm.w2)(r[i] * r[i], h)
         g[i] = wp.static(sm.grad_factor)(r[i] * r[i], h)
+        g_tab[i] = wp.static(sm.grad_factor_tabulated)(r[i] * r[i], h, table)
+        w_ab, g_ab = wp.static(sm.w2_grad_factor_tabulated)(r[i] * r[i], h, table)
+        w_both[i] = w_ab
+        g_both[i] = g_ab
 
     h = 0.013
     r = np.linspace(0.05 * h, 1.1 * sm.support * h, 200)
-    w2, grad = wp.zeros(len(r), dtype=float), wp.zeros(len(r), dtype=float)
-    wp.launch(evaluate, dim=len(r), inputs=[wp.array(r.astype(np.float32), dtype=float), h, w2, grad])
+    out = [wp.zeros(len(r), dtype=float) for _ in range(5)]
+    wp.launch(evaluate, dim=len(r), inputs=[wp.array(r.astype(np.float32), dtype=float), h,
+                                            wp.array(exp_table(), dtype=float), *out])
+    w2, grad, grad_tab, w_both, grad_both = (a.numpy() for a in out)
     w, dw = _eval(sm, r, h)
     r32 = r.astype(np.float32).astype(np.float64)
-    np.testing.assert_allclose(w2.numpy(), w, rtol=2e-5, atol=1e-6 * w.max())
-    np.testing.assert_allclose(grad.numpy(), dw / r32, rtol=2e-5, atol=1e-6 * np.abs(dw / r32).max())
-    assert np.all(grad.numpy()[r >= sm.support * h] == 0.0) and np.all(w2.numpy()[r >= sm.support * h] == 0.0)
+    for values in (w2, w_both):
+        np.testing.assert_allclose(values, w, rtol=2e-5, atol=1e-6 * w.max())
+    for values in (grad, grad_tab, grad_both):
+        np.testing.assert_allclose(values, dw / r32, rtol=2e-5, atol=1e-6 * np.abs(dw / r32).max())
+    outside = r >= sm.support * h
+    assert all(np.all(values[outside] == 0.0) for values in (w2, grad, grad_tab, w_both, grad_both))
 
 
 def test_tabulated_exp_is_as_accurate_as_expf():
