@@ -104,19 +104,34 @@ class BackgroundWriter:
     rewrite of run.h5) took 5-6 % of a wedge15 run on the main thread; here it runs on a core
     the serial parts of a step leave idle (h5py releases the GIL while it writes). Each file is
     still replaced atomically, so a killed run leaves the files of the last completed writes.
+
     An error of a write is raised by the next submit() or by wait(), so a failed write stops the
-    run as it always did; the writes handed over after it are still made."""
+    run as it always did. The main thread hears of it only a few hand-overs later, so the writes
+    handed over in between are dropped unless they ask to be kept (`keep_after_error`): a frame
+    or checkpoint written after a failed frame would leave a gap in frames/ that a reader or a
+    resume indexing frames by position would fill with the wrong frame. run.h5's flushes are
+    kept: they only link the frames that were written and carry every probe sample."""
 
     MAX_PENDING = 4  # a slow disk holds the run back rather than piling up frames in memory
 
     def __init__(self):
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="warpsph-writer")
         self._pending = collections.deque()
+        self._failed = False  # read and set on the writer thread only: its jobs run one at a time, in order
 
-    def submit(self, write, *args) -> None:
+    def submit(self, write, *args, keep_after_error: bool = False) -> None:
         while self._pending and (self._pending[0].done() or len(self._pending) >= self.MAX_PENDING):
             self._pending.popleft().result()
-        self._pending.append(self._pool.submit(write, *args))
+        self._pending.append(self._pool.submit(self._guarded, write, args, keep_after_error))
+
+    def _guarded(self, write, args, keep_after_error: bool) -> None:
+        if self._failed and not keep_after_error:
+            return
+        try:
+            write(*args)
+        except BaseException:
+            self._failed = True
+            raise
 
     def wait(self) -> None:
         """Until everything handed over is written; raises the first error among those writes."""
@@ -275,7 +290,7 @@ class _Outputs:
         self.times.clear()
         self.values.clear()
         self.h5.set_attrs(**attrs)
-        self.writer.submit(self.h5.write, self.h5.snapshot())
+        self.writer.submit(self.h5.write, self.h5.snapshot(), keep_after_error=True)
 
     def frame(self, extra: dict, **attrs) -> None:
         """Write a frame if one is due; every checkpoint_every frames also a checkpoint, after a

@@ -148,13 +148,18 @@ def test_a_collapsing_time_step_stops_the_run_and_keeps_its_files(tmp_path, monk
 def test_a_frame_that_cannot_be_written_stops_the_run_and_keeps_its_files(tmp_path, monkeypatch):
     """Frames are written by a thread of their own while the run steps on; a full disk there
     must still stop the run with the write's error, keep every probe sample in run.h5 and link
-    only the frames that were written."""
+    only the frames before the failed one: the main thread hears of the error a few frames
+    later (the slow write below makes sure it does), and frames written after a gap would be
+    taken for the missing one by a reader or a resume that counts frames."""
+    import time
+
     from warpsph.io.hdf5 import RunFile
 
     original = RunFile.add_frame
 
     def add_frame(self, k, *args, **kwargs):
         if k == 3:
+            time.sleep(0.5)
             raise OSError(28, "No space left on device")
         return original(self, k, *args, **kwargs)
 
@@ -163,14 +168,35 @@ def test_a_frame_that_cannot_be_written_stops_the_run_and_keeps_its_files(tmp_pa
     out = tmp_path / "full"
     with pytest.raises(runner.RunStopped, match=r"writing the output failed: .*No space left.*run\.h5") as stop:
         runner.run(scene, out, progress=False)
-    assert stop.value.result.status == "failed"
+    result = stop.value.result
+    assert result.status == "failed"
     with h5py.File(out / "run.h5", "r") as f:
         assert f.attrs["status"] == "failed"
         assert sorted(f["frames"]) == ["000000", "000001", "000002"]
+        assert sorted(p.name for p in (out / "frames").iterdir()) == ["000000.h5", "000001.h5", "000002.h5"]
         t = f["probes/time"][()]
-        # frame 3 was due at 0.15 s; the run stopped at the next frame (0.2 s) or flush after it
-        assert t.size == f.attrs["steps"] // scene.run.probe_every + 1 and 0.15 < t[-1] < 0.3
+        # frame 3 was due at 0.15 s; the run stopped when the error reached it, its samples up to there kept
+        assert t.size == f.attrs["steps"] // scene.run.probe_every + 1
+        assert 0.15 < t[-1] <= result.sim_time < scene.run.t_end
     assert len((out / "probes.csv").read_text().splitlines()) - 1 == t.size
+
+
+def test_the_writer_drops_what_follows_a_failed_write_unless_it_is_kept():
+    """BackgroundWriter: after a failed job, later jobs are skipped (a frame after a missing one)
+    unless handed over with keep_after_error (run.h5's flush); the error reaches wait()."""
+    written = []
+
+    def fail():
+        raise OSError(28, "No space left on device")
+
+    writer = runner.BackgroundWriter()
+    writer.submit(written.append, "frame 0")
+    writer.submit(fail)
+    writer.submit(written.append, "frame 2")
+    writer.submit(written.append, "flush", keep_after_error=True)
+    with pytest.raises(OSError, match="No space left"):
+        writer.close()
+    assert written == ["frame 0", "flush"]
 
 
 def test_a_write_that_fails_after_the_last_step_still_fails_the_run(tmp_path, monkeypatch):
