@@ -149,19 +149,20 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             w_ratio = w_ab * inv_w_dx
                             d_rho = rho_b - rho_a
                             d_v = -u_ab
-                            g, n, d, gr, gv = concentration_terms(r_ab, grad_w, w_ratio, m_b / rho_b, d_rho, d_v)
-                            gradient += g
-                            inward += n
-                            div_r += d
-                            grad_rho += gr
-                            grad_v += gv
-                            if ghosts == 0:  # b's terms: with V_a, the gradients' signs flipped, the rest kept
-                                g, n, d, gr, gv = concentration_terms(r_ab, grad_w, w_ratio, volume_a, d_rho, d_v)
-                                wp.atomic_sub(shift_sums.gradient, slot, b, g)
-                                wp.atomic_sub(shift_sums.inward, slot, b, n)
-                                wp.atomic_add(shift_sums.div_r, slot, b, d)
-                                wp.atomic_add(shift_sums.grad_rho, slot, b, gr)
-                                wp.atomic_add(shift_sums.grad_v, slot, b, gv)
+                            # the terms once, per unit volume: a takes them with V_b, b with V_a
+                            g, n, d, gr, gv = concentration_terms(r_ab, grad_w, w_ratio, d_rho, d_v)
+                            volume_b = m_b / rho_b
+                            gradient += volume_b * g
+                            inward += volume_b * n
+                            div_r += volume_b * d
+                            grad_rho += volume_b * gr
+                            grad_v += volume_b * gv
+                            if ghosts == 0:  # b's: the gradients' signs flipped, the rest kept
+                                wp.atomic_sub(shift_sums.gradient, slot, b, volume_a * g)
+                                wp.atomic_sub(shift_sums.inward, slot, b, volume_a * n)
+                                wp.atomic_add(shift_sums.div_r, slot, b, volume_a * d)
+                                wp.atomic_add(shift_sums.grad_rho, slot, b, volume_a * gr)
+                                wp.atomic_add(shift_sums.grad_v, slot, b, volume_a * gv)
                         if ghosts == 0:  # b's share (eq. 8 and 11 seen from b)
                             drho_b = m_a * u_grad_w
                             if wp.static(diffusion):

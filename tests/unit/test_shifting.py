@@ -184,9 +184,9 @@ def test_the_kernel_sums_eq_1_to_3_over_the_fluid_and_the_ghosts():
     with a free surface, random velocities and densities, and a layer of ghosts under its floor
     (the set in cell order holds them after the fluid, as the solver's does), in five slices whose
     pairs across slices pass their shares through the rows. Catches a neighbour run left out (the
-    ghosts', or a row), a share with a wrong sign or left out, a result written to the wrong
-    particle (cell order against state order) and the free-surface rule applied to the wrong side
-    of its threshold."""
+    ghosts', or a row), a share with a wrong sign, with the other particle's volume (the masses
+    differ) or left out, a result written to the wrong particle (cell order against state order)
+    and the free-surface rule applied to the wrong side of its threshold."""
     rng = np.random.default_rng(7)
     fluid = _block(width=0.2, height=0.12) + [0.0, 0.5 * DX]
     fluid = fluid + rng.uniform(-0.2, 0.2, fluid.shape) * DX
@@ -195,7 +195,7 @@ def test_the_kernel_sums_eq_1_to_3_over_the_fluid_and_the_ghosts():
     n_fluid, n = len(fluid), len(x)
     v = rng.normal(0.0, 1.0, (n, 2))
     rho = 1000.0 * (1.0 + rng.uniform(-0.01, 0.01, n))
-    m = np.full(n, 1000.0 * DX * DX)
+    m = 1000.0 * DX * DX * (1.0 + rng.uniform(-0.3, 0.3, n))  # volumes apart: a share with the wrong one shows
     sm = SMOOTHING_FUNCTIONS["gaussian"]
     radius, w_dx, coefficient = sm.support * H, float(sm.w(DX, H)), 6.0
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, radius=radius)
