@@ -150,7 +150,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             d_rho = rho_b - rho_a
                             d_v = -u_ab
                             # the terms once, per unit volume: a takes them with V_b, b with V_a
-                            g, n, d, gr, gv = concentration_terms(r_ab, grad_w, w_ratio, d_rho, d_v)
+                            g, n, d, gr, gv = concentration_terms(r2 * grad_factor_ab, grad_w, w_ratio, d_rho, d_v)
                             volume_b = m_b / rho_b
                             gradient += volume_b * g
                             inward += volume_b * n
