@@ -65,9 +65,8 @@ def shifting_sums(rows: int, n: int, device) -> ShiftingSums:
 def concentration_terms(r_dot_grad_w: float, grad_w: wp.vec2, w_over_w_dx: float, d_rho: float, d_v: wp.vec2):
     """One neighbour's terms of eq. (1)-(3) per unit volume of the neighbour, given the pair's
     r_ab . grad_a W_ab (r^2 times the gradient factor: no dot product), grad_a W_ab, W_ab / W(dx)
-    and f_b - f_a of the density and the velocity: the anti-clumping
-    gradient, the plain one (for the free-surface normal), the term of div r, and those of
-    grad rho and grad u. The rates pass (kernels/rates.py) evaluates them once per pair and sums
+    and f_b - f_a of the density and the velocity: the anti-clumping gradient, the plain one (for
+    the free-surface normal), the term of div r, and those of grad rho and grad u. The rates pass (kernels/rates.py) evaluates them once per pair and sums
     them for a times V_b and for b times V_a: grad_b W_ba = -grad_a W_ab flips the gradients and
     r_ba = -r_ab keeps the div r term, and the differences change sign with the gradient, so b
     takes minus the first two, plus the rest."""

@@ -184,16 +184,23 @@ def test_a_frame_that_cannot_be_written_stops_the_run_and_keeps_its_files(tmp_pa
 def test_the_writer_drops_what_follows_a_failed_write_unless_it_is_kept():
     """BackgroundWriter: after a failed job, later jobs are skipped (a frame after a missing one)
     unless handed over with keep_after_error (run.h5's flush); the error reaches wait()."""
-    written = []
+    import threading
+
+    written, handed_over = [], threading.Event()
+
+    def first_frame():  # holds the writer until every job is handed over, so no submit() sees the error
+        handed_over.wait(10.0)
+        written.append("frame 0")
 
     def fail():
         raise OSError(28, "No space left on device")
 
     writer = runner.BackgroundWriter()
-    writer.submit(written.append, "frame 0")
+    writer.submit(first_frame)
     writer.submit(fail)
     writer.submit(written.append, "frame 2")
     writer.submit(written.append, "flush", keep_after_error=True)
+    handed_over.set()
     with pytest.raises(OSError, match="No space left"):
         writer.close()
     assert written == ["frame 0", "flush"]
