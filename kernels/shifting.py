@@ -66,10 +66,10 @@ def concentration_terms(r_dot_grad_w: float, grad_w: wp.vec2, w_over_w_dx: float
     """One neighbour's terms of eq. (1)-(3) per unit volume of the neighbour, given the pair's
     r_ab . grad_a W_ab (r^2 times the gradient factor: no dot product), grad_a W_ab, W_ab / W(dx)
     and f_b - f_a of the density and the velocity: the anti-clumping gradient, the plain one (for
-    the free-surface normal), the term of div r, and those of grad rho and grad u. The rates pass (kernels/rates.py) evaluates them once per pair and sums
-    them for a times V_b and for b times V_a: grad_b W_ba = -grad_a W_ab flips the gradients and
-    r_ba = -r_ab keeps the div r term, and the differences change sign with the gradient, so b
-    takes minus the first two, plus the rest."""
+    the free-surface normal), the term of div r, and those of grad rho and grad u. The rates pass
+    (kernels/rates.py) evaluates them once per pair and sums them for a times V_b and for b times
+    V_a: grad_b W_ba = -grad_a W_ab flips the gradients and r_ba = -r_ab keeps the div r term, and
+    the differences change sign with the gradient, so b takes minus the first two, plus the rest."""
     w2 = w_over_w_dx * w_over_w_dx
     clumping = 1.0 + ANTI_CLUMPING_R * w2 * w2
     return (clumping * grad_w, grad_w, -r_dot_grad_w, d_rho * grad_w, wp.outer(d_v, grad_w))

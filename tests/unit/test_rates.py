@@ -30,7 +30,7 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
     n = len(x)
     cs = in_cell_order(nb, x, radius, _eos(), cells_margin)
-    rows = [wp.zeros((slices, n), dtype=wp.vec3)]
+    rate_rows = wp.zeros((slices, n), dtype=wp.vec3)
     drho = wp.zeros(n, dtype=float)
     acc = wp.zeros(n, dtype=wp.vec2)
     signal = wp.zeros(n, dtype=float)
@@ -41,15 +41,14 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     written_end = wp.zeros(slices, dtype=int)
     for slot, (first, last) in enumerate(zip(edges[:-1], edges[1:])):
         wp.launch(kernel, dim=int(last - first),
-                  inputs=[cs, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), *rows, signal, written_end, bf,
+                  inputs=[cs, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), rate_rows, signal, written_end, bf,
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((slices, 1), dtype=wp.vec2),
                           shifting_sums(slices, 1, "cpu"), 0.0, wp.array(exp_table(), dtype=float), slot, int(first)])
     wp.launch(running_max, dim=1, inputs=[written_end])
     dt_min = wp.full(1, 1.0e30, dtype=float)
-    wp.launch(sum_rate_rows, dim=n, inputs=[*rows, row_first, written_end, cs.index, wp.vec2(*gravity), signal, h,
+    wp.launch(sum_rate_rows, dim=n, inputs=[rate_rows, row_first, written_end, cs.index, wp.vec2(*gravity), signal, h,
                                             drho, acc, dt_min])
-    for r in rows:  # read rows are left cleared for the next pass
-        assert not r.numpy().any()
+    assert not rate_rows.numpy().any()  # read rows are left cleared for the next pass
     out = drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
     order = cs.index.numpy()[:n]
     signal_of = np.empty(n)

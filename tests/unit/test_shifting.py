@@ -31,21 +31,21 @@ def _shift_in_slices(sm, cs, n_fluid, radius, coefficient, x, v, rho, parts=3, s
     rows = len(ranges)
     sums = shifting_sums(rows, n_fluid, "cpu")
     written_end = wp.zeros(rows, dtype=int)
-    rate_rows = [wp.zeros((rows, n_fluid), dtype=wp.vec3)]
+    rate_rows = wp.zeros((rows, n_fluid), dtype=wp.vec3)
     kernel = continuity_momentum_kernel(sm, True, False, shifting=shifting)
     for k, (first, count) in enumerate(ranges):
         wp.launch(kernel, dim=count,
-                  inputs=[cs, TaitEOS(), H, radius, 0.1, 0.0, 0.01, 0.0, wp.vec2(0.0, 0.0), *rate_rows,
+                  inputs=[cs, TaitEOS(), H, radius, 0.1, 0.0, 0.01, 0.0, wp.vec2(0.0, 0.0), rate_rows,
                           wp.zeros(n_fluid, dtype=float), written_end, wp.zeros((rows, 1), dtype=wp.vec2),
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((rows, 1), dtype=wp.vec2),
                           sums, 1.0 / float(sm.w(DX, H)), wp.array(exp_table(), dtype=float), k, first])
     if not shifting:
-        return [r.numpy() for r in rate_rows]
+        return rate_rows.numpy()
     wp.launch(running_max, dim=1, inputs=[written_end])
     row_first = wp.array([first for first, _ in ranges], dtype=int)
     wp.launch(apply_shift, dim=n_fluid, inputs=[sums, row_first, written_end, cs, H, coefficient, DT, x, v, rho])
     assert not any(np.any(getattr(sums, f).numpy()) for f in ("gradient", "inward", "div_r", "grad_rho", "grad_v"))
-    return [r.numpy() for r in rate_rows]
+    return rate_rows.numpy()
 
 
 def _shift_state(x, v, rho=None, coefficient=2.0, name="gaussian"):
@@ -235,6 +235,5 @@ def test_the_shifting_s_sums_leave_the_rates_of_their_pass_alone():
     state = [wp.array(np.asarray(a[:n_fluid], dtype=np.float32), dtype=t) for a, t in ((x, wp.vec2), (v, wp.vec2), (rho, float))]
     fused = _shift_in_slices(sm, cs, n_fluid, radius, 6.0, *state, parts=4)
     alone = _shift_in_slices(sm, cs, n_fluid, radius, 6.0, *state, parts=4, shifting=False)
-    assert np.abs(alone[0][..., 0]).max() > 0.0 and np.abs(alone[0][..., 1:]).max() > 0.0  # drho/dt, du/dt
-    for got, want in zip(fused, alone):
-        np.testing.assert_array_equal(got, want)
+    assert np.abs(alone[..., 0]).max() > 0.0 and np.abs(alone[..., 1:]).max() > 0.0  # drho/dt, du/dt
+    np.testing.assert_array_equal(fused, alone)
