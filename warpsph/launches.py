@@ -11,6 +11,11 @@ kernel's compiled entry point with it, which is what `Launch.launch` does after 
 structure anew. Where the recording lacks what that needs (a Warp version that packs launches
 otherwise, a CPU kernel with thread blocks, CUDA), it replays with `Launch.launch`.
 
+A launch whose arrays alternate between a few sets (the predictor's and the corrector's state,
+the body's and its half step's) keeps one recording per set (up to ALTERNATES), so that none of them
+is re-packed at every step (a Warp argument's packing costs about 20 microseconds: a struct of
+arrays per set, 10-26 a step in the wedge).
+
 Arrays and structs are compared by identity: a struct passed again must not have had its fields
 reassigned in between (NeighbourPipeline builds a new NeighbourSet when it grows; the other
 structs are built once). A replay bypasses Warp's CPU graph capture, which this package does not
@@ -26,6 +31,10 @@ import threading
 import weakref
 
 import warp as wp
+
+# the recordings kept per launch of a kernel, one per set of arrays it alternates between (a step
+# alternates between two states; one more spare)
+ALTERNATES = 3
 
 
 def _packed_arguments(cmd: wp.Launch):
@@ -49,7 +58,7 @@ def _packed_arguments(cmd: wp.Launch):
 
 class _Recorded:
     """One recorded launch, the arguments it was last packed with, and `launch()` to replay it."""
-    __slots__ = ("cmd", "inputs", "dim", "packed", "labels", "scalar", "launch")
+    __slots__ = ("cmd", "inputs", "dim", "packed", "labels", "scalar", "fixed", "launch")
 
     def __init__(self, cmd: wp.Launch, inputs: list, dim: int, direct: bool = True):
         self.cmd, self.inputs, self.dim = cmd, list(inputs), dim
@@ -59,6 +68,8 @@ class _Recorded:
             self.labels = [arg.label for arg in args]
             # a float32 or int32 argument is a field that takes a Python number as it is
             self.scalar = [arg.type in (wp.float32, wp.int32) for arg in args]
+        # the arguments that are costly to re-pack: which set of arrays this recording is for
+        self.fixed = [i for i in range(len(inputs)) if self.packed is None or not self.scalar[i]]
         self._bind()
 
     def _bind(self) -> None:
@@ -67,6 +78,11 @@ class _Recorded:
         else:  # the launch bounds and the structure, by reference, as Warp's invoke passes them
             self.launch = functools.partial(self.cmd.hooks.forward, ctypes.byref(self.cmd.bounds),
                                             ctypes.byref(self.packed))
+
+    def holds(self, inputs: list) -> bool:
+        """Whether these inputs have this recording's arrays and structs (its scalars may differ)."""
+        last = self.inputs
+        return all(inputs[i] is last[i] for i in self.fixed)
 
     def update(self, inputs: list, dim: int) -> None:
         last = self.inputs
@@ -109,26 +125,44 @@ class LaunchCache:
         """The recorded launch with these arguments, whose `launch()` the caller calls (a pool
         thread: recording and packing stay on the calling thread, and a module is never loaded
         from two threads at once, which crashes Warp). `dim` > 0."""
-        entry = self._recorded.get((kernel, key))
-        if entry is None:
+        entries = self._recorded.setdefault((kernel, key), [])  # the most recently used first
+        for n, entry in enumerate(entries):
+            if entry.holds(inputs):
+                if n:
+                    entries.insert(0, entries.pop(n))
+                entry.update(inputs, dim)
+                return entry
+        if len(entries) < ALTERNATES:
             cmd = wp.launch(kernel, dim=dim, inputs=inputs, device=self.device, record_cmd=True)
-            entry = self._recorded[(kernel, key)] = _Recorded(cmd, inputs, dim, self.direct)
-        else:
+            entry = _Recorded(cmd, inputs, dim, self.direct)
+        else:  # a new set of arrays: the least recently used recording is re-packed for it
+            entry = entries.pop()
             entry.update(inputs, dim)
+        entries.insert(0, entry)
         return entry
 
     def prepare_slices(self, kernel, ranges: list, inputs: list, slot: bool = False) -> list:
         """The recorded launches of `kernel` over the (first, count) ranges, one per non-empty
         range, whose last arguments are the range's first position, after the range's index
         where `slot`. A pass repeated with the same inputs and ranges (every step's) is
-        answered from the last call without looking at each slice, so the keys ("slice", i) of
-        `kernel` belong to this method: a prepare() with one of them would go unseen here."""
-        last = self._sliced.get(kernel)
-        if last is not None and last[1] == ranges and all(map(operator.is_, inputs, last[0])):
-            return last[2]
-        commands = [self.prepare(kernel, count, [*inputs, i, first] if slot else [*inputs, first], key=("slice", i))
+        answered from its call without looking at each slice (up to ALTERNATES passes, the least
+        recently used one re-packed for a new one). Each kept pass owns its launches (the keys
+        ("slice", its number, i) of `kernel`, which belong to this method: a prepare() with one
+        of them would go unseen here), so that preparing one pass never changes another's."""
+        passes = self._sliced.setdefault(kernel, [])  # (inputs, ranges, launches, number), latest first
+        for n, (last_inputs, last_ranges, commands, _number) in enumerate(passes):
+            if last_ranges == ranges and all(map(operator.is_, inputs, last_inputs)):
+                if n:
+                    passes.insert(0, passes.pop(n))
+                return commands
+        if len(passes) < ALTERNATES:
+            number = min(set(range(ALTERNATES)) - {kept[3] for kept in passes})
+        else:
+            number = passes.pop()[3]
+        commands = [self.prepare(kernel, count, [*inputs, i, first] if slot else [*inputs, first],
+                                 key=("slice", number, i))
                     for i, (first, count) in enumerate(ranges) if count > 0]
-        self._sliced[kernel] = (list(inputs), list(ranges), commands)
+        passes.insert(0, (list(inputs), list(ranges), commands, number))
         return commands
 
 

@@ -93,14 +93,19 @@ def test_the_direct_replay_gives_what_warp_s_own_replay_gives():
     for cache in (direct, rebuilt):
         cache._out = wp.zeros(6, dtype=wp.vec2, device="cpu")
     a, b = _scaled([1, 2, 3, 4, 5, 6], 2.0), _scaled([6, 5, 4, 3, 2, 1], -1.0)
+    # more structs than the recordings kept, so that the least recently used is re-packed too
+    c, d = _scaled([2, 2, 2, 2, 2, 2], 0.5), _scaled([1, 0, 1, 0, 1, 0], 4.0)
     calls = [(a, 0.5, wp.vec2(1.0, 2.0), 1, 6), (a, 1.5, wp.vec2(1.0, 2.0), 1, 6), (b, 1.5, wp.vec2(0.0, -1.0), 1, 6),
-             (b, 3, wp.vec2(0.0, -1.0), 2, 3), (a, 3, wp.vec2(0.0, -1.0), 2, 2)]
+             (b, 3, wp.vec2(0.0, -1.0), 2, 3), (a, 3, wp.vec2(0.0, -1.0), 2, 2), (c, 1.0, wp.vec2(2.0, 0.0), 1, 6),
+             (d, 2.0, wp.vec2(0.0, 1.0), 1, 5), (b, 0.0, wp.vec2(1.0, 1.0), 1, 6), (a, 1.0, wp.vec2(0.0, 0.0), 2, 3)]
     for src, offset, shift, stride, n in calls:
         got, want = _affine(direct, src, offset, shift, stride, n), _affine(rebuilt, src, offset, shift, stride, n)
         np.testing.assert_array_equal(got, want)
-    (entry,), (warp_entry,) = direct._recorded.values(), rebuilt._recorded.values()
-    assert entry.packed is not None, "the CPU replay fell back to Launch.launch (Warp's launch objects changed?)"
-    assert warp_entry.packed is None
+    (entries,), (warp_entries,) = direct._recorded.values(), rebuilt._recorded.values()
+    assert len(entries) == len(warp_entries) == launches.ALTERNATES
+    assert all(entry.packed is not None for entry in entries), \
+        "the CPU replay fell back to Launch.launch (Warp's launch objects changed?)"
+    assert all(entry.packed is None for entry in warp_entries)
     expected = np.array([[6 * -1.0 + 3, 2.0 - 1.0], [4 * -1.0 + 3, 2.0 - 1.0]], dtype=np.float32)
     np.testing.assert_array_equal(_affine(direct, b, 3, wp.vec2(0.0, -1.0), 2, 2)[:2], expected)
 
@@ -120,10 +125,37 @@ def test_a_repeated_sliced_pass_replays_its_slices_and_sees_changes():
 
     halves = [(0, 3), (3, 3)]
     np.testing.assert_array_equal(run(0.0, halves), [1, 2, 3, 4, 5, 6])
-    first = launch.prepare_slices(affine_into, halves, launch._sliced[affine_into][0])
-    assert first is launch._sliced[affine_into][2]  # the same inputs: the last call's launches
+    latest = launch._sliced[affine_into][0]
+    first = launch.prepare_slices(affine_into, halves, latest[0])
+    assert first is latest[2]  # the same inputs: the last call's launches
     np.testing.assert_array_equal(run(10.0, halves), [11, 12, 13, 14, 15, 16])  # a new offset in both
     np.testing.assert_array_equal(run(10.0, [(0, 2), (2, 1)]), [11, 12, 13, 0, 0, 0])  # new ranges alone
+
+
+def test_passes_that_alternate_keep_their_own_slices():
+    """A pass alternating between sets of inputs (a step's two states) is answered from each set's
+    own launches; preparing one set, or the same inputs over other ranges, must not change what
+    another set's launches do, also once there are more sets than the passes kept."""
+    launch = LaunchCache("cpu")
+    out = wp.zeros(6, dtype=wp.vec2, device="cpu")
+    sources = [_scaled(np.arange(6) + 10 * k, 1.0) for k in range(launches.ALTERNATES + 1)]
+    no_shift = wp.vec2(0.0, 0.0)
+    halves, thirds = [(0, 3), (3, 3)], [(0, 2), (2, 2), (4, 2)]
+
+    def run(src, ranges):
+        out.zero_()
+        for command in launch.prepare_slices(affine_into, ranges, [src, 0.0, no_shift, 1, out]):
+            command.launch()
+        return out.numpy()[:, 0].copy()
+
+    for _ in range(2):
+        for src in sources[:2]:
+            np.testing.assert_array_equal(run(src, halves), src.values.numpy())
+    np.testing.assert_array_equal(run(sources[0], thirds), sources[0].values.numpy())
+    np.testing.assert_array_equal(run(sources[0], halves), sources[0].values.numpy())
+    for src in sources + sources[::-1]:
+        np.testing.assert_array_equal(run(src, halves), src.values.numpy())
+    assert len(launch._sliced[affine_into]) == launches.ALTERNATES
 
 
 def test_a_host_reader_sees_what_kernels_write_later():
