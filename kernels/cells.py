@@ -101,23 +101,19 @@ def row_run_after(cs: CellOrderedSet, ghosts: int, row: int, ix: int, a: int):
 
 
 @wp.kernel
-def cell_keys(nb: NeighbourSet, cs: CellOrderedSet, n_fluid: int, keys: wp.array(dtype=int)):
-    """The bucket of each particle of the set: its cell, offset by n_cells for a ghost."""
+def bucket_counts(nb: NeighbourSet, cs: CellOrderedSet, n_fluid: int, keys: wp.array(dtype=int),
+                  counts: wp.array(dtype=int)):
+    """The bucket of each particle of the set, its cell offset by n_cells for a ghost, and
+    counts[k] += 1 for each particle of bucket k (counts zeroed before): an inclusive scan of
+    counts then gives each bucket's end (a counting sort's offsets). On the CPU a launch runs on
+    one thread; on CUDA the atomic adds across threads."""
     i = wp.tid()
     ix, iy = cell_of(cs, planar(nb.x[i]))
     key = iy * cs.nx + ix
     if i >= n_fluid:
         key += cs.nx * cs.ny
     keys[i] = key
-
-
-@wp.kernel
-def count_in_buckets(keys: wp.array(dtype=int), counts: wp.array(dtype=int)):
-    """counts[k] += 1 for each particle of bucket k (counts zeroed before): an inclusive scan of
-    counts then gives each bucket's end (a counting sort's offsets). On the CPU a launch runs on
-    one thread; on CUDA the atomic adds across threads."""
-    i = wp.tid()
-    wp.atomic_add(counts, keys[i], 1)
+    wp.atomic_add(counts, key, 1)
 
 
 @wp.kernel

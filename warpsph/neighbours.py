@@ -284,9 +284,8 @@ def order_by_cell(nb: NeighbourSet, count: int, n_fluid: int, eos, cs: cells.Cel
     of the sort), which gives their ends, then one stable scatter from the last particle back,
     which leaves their first positions in cs.start."""
     launch = launch if launch is not None else LaunchCache(cs.start.device)
-    launch(cells.cell_keys, count, [nb, cs, n_fluid, sort.keys])
     sort.clear_counts(0)
-    launch(cells.count_in_buckets, count, [sort.keys, sort.counts])
+    launch(cells.bucket_counts, count, [nb, cs, n_fluid, sort.keys, sort.counts])
     sort.scan_counts()  # each bucket's end
     launch(cells.scatter_by_bucket, 1, [sort.keys, count, cs.start, cs.index])  # and now its first position
     run_slices(launch, team, cells.copy_in_cell_order, slices(count, team.threads if team is not None else 1),
