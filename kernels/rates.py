@@ -124,14 +124,16 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                         m_b = state_b.m
                         rho_b = state_b.rho
                         u_ab = va - motion_b.v
-                        u_grad_w = wp.dot(u_ab, grad_w)
+                        # grad W is r_ab times the factor, so u_ab . grad W is (u_ab . r_ab) times it, and
+                        # u_ab . r_ab is what mu_ab (eq. 13) needs too: one dot product for both
+                        ur = wp.dot(u_ab, r_ab)
+                        u_grad_w = ur * grad_factor_ab
                         drho += m_b * u_grad_w
                         diffusion_ab = float(0.0)
                         if wp.static(diffusion):
                             psi = (rho_a - rho_b) - hydrostatic_drho * wp.dot(gravity, r_ab)
-                            diffusion_ab = psi * wp.dot(r_ab, grad_w) / (r2 + eps_h2)
+                            diffusion_ab = psi * (r2 * grad_factor_ab) / (r2 + eps_h2)  # r_ab . grad W
                             diffusion_sum += (m_b / rho_b) * diffusion_ab
-                        ur = wp.dot(u_ab, r_ab)
                         mu = h * ur / (r2 + eps_h2)
                         mu_abs = wp.abs(mu)
                         coef = pa_term + state_b.p_over_rho2
@@ -143,8 +145,8 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             mu_in = wp.min(mu, 0.0)
                             c_ab = 0.5 * (c_a + state_b.c)
                             coef += (-alpha * c_ab * mu_in + beta * mu_in * mu_in) / (0.5 * (rho_a + rho_b))
-                        force_ab = coef * grad_w  # per unit mass of each side
-                        acc -= m_b * force_ab
+                        force_factor = coef * grad_factor_ab  # the force per unit mass of each side over r_ab
+                        acc -= (m_b * force_factor) * r_ab
                         if wp.static(shifting):
                             w_ratio = w_ab * inv_w_dx
                             d_rho = rho_b - rho_a
@@ -167,7 +169,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             drho_b = m_a * u_grad_w
                             if wp.static(diffusion):
                                 drho_b -= diffusion_scale * (m_a / rho_a) * diffusion_ab
-                            share_b = m_a * force_ab
+                            share_b = (m_a * force_factor) * r_ab
                             wp.atomic_add(rate_rows, slot, b, wp.vec3(drho_b, share_b[0], share_b[1]))
                             # b's limit, c_b + |mu_ab|, is taken here: the step needs only the smallest
                             # limit of all, so no row has to carry it to b
@@ -180,7 +182,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                                 if k >= 0:
                                     # Newton's third law: the body gets the opposite of what its ghost gives a,
                                     # transmitted where the pair's midpoint projects onto the ghost's face
-                                    f_ab = -m_a * m_b * force_ab
+                                    f_ab = -(m_a * m_b * force_factor) * r_ab
                                     wp.atomic_sub(body_force, slot, k, f_ab)
                                     f = cs.face[b]
                                     mid = 0.5 * (xa + motion_b.x)
