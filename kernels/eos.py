@@ -12,7 +12,14 @@ class TaitEOS:
 
 @wp.func
 def tait_pressure(eos: TaitEOS, rho: float) -> float:
-    return eos.b * (wp.pow(rho / eos.rho0, eos.gamma) - 1.0)
+    s = rho / eos.rho0
+    if eos.gamma == 7.0:
+        # the paper's exponent (every named scene's) as four products: a power cost three times the
+        # rest of the gather that evaluates this for every particle, twice a step (float32 round-off
+        # of a few ulp in s^7, as the power's own)
+        s2 = s * s
+        return eos.b * (s2 * s2 * s2 * s - 1.0)
+    return eos.b * (wp.pow(s, eos.gamma) - 1.0)
 
 
 @wp.func

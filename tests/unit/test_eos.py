@@ -26,6 +26,21 @@ def test_tait_pressure_closed_form_and_inverse():
     np.testing.assert_allclose(back.numpy(), rho, rtol=1e-6)
 
 
+def test_tait_pressure_is_eq_9_to_float32_round_off_by_products_and_by_the_power():
+    """gamma = 7 is evaluated as products, any other exponent by the power: both within a few
+    float32 ulp of B s^gamma (s = rho/rho0) of eq. 9 in float64 (a product short, s^6, misses by
+    percents)."""
+    rho = np.array([950.0, 990.0, 999.9, 1000.5, 1005.0, 1010.0, 1030.0], dtype=np.float32)
+    for gamma in (7.0, 7.5, 1.4):
+        eos = _eos(gamma=gamma)
+        p = wp.zeros(len(rho), dtype=float)
+        wp.launch(pressure_from_density, dim=len(rho), inputs=[eos, wp.array(rho, dtype=float), p])
+        s_gamma = (rho.astype(np.float64) / 1000.0) ** gamma
+        expected = eos.b * (s_gamma - 1.0)
+        ulp = np.finfo(np.float32).eps * eos.b * s_gamma
+        assert np.all(np.abs(p.numpy() - expected) <= 8.0 * ulp), (gamma, p.numpy() - expected, ulp)
+
+
 def test_eos_hydrostatic_solves_the_ode():
     """P(d) satisfies dP/dd = rho(P) g, and is ~0.5 % above rho0 g d at the floor for c0 = 10 sqrt(gH)."""
     g, rho0, gamma, H = 9.81, 1000.0, 7.0, 1.0
