@@ -66,10 +66,11 @@ def test_interrupted_run_keeps_valid_files(tmp_path):
            "--set", "run.output_interval=0.02", "--out", str(out), "--quiet"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     deadline = time.time() + 240
-    while time.time() < deadline:  # wait until it has flushed some samples
+    seen = 0  # the samples probes.csv had (a header line, then one line each) when the signal went
+    while time.time() < deadline and seen <= 20:  # wait until it has flushed some samples
         time.sleep(1.0)
-        if (out / "probes.csv").exists() and len((out / "probes.csv").read_text().splitlines()) > 20:
-            break
+        if (out / "probes.csv").exists():
+            seen = len((out / "probes.csv").read_text().splitlines()) - 1
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 1, err
@@ -77,7 +78,7 @@ def test_interrupted_run_keeps_valid_files(tmp_path):
     with h5py.File(out / "run.h5", "r") as f:
         assert f.attrs["status"] == "interrupted"
         t = f["probes/time"][()]
-        assert t.size > 20 and np.all(np.diff(t) > 0)
+        assert t.size >= seen > 20 and np.all(np.diff(t) > 0)
         assert f["probes/p_c50"].shape == t.shape
         assert len(f["frames"]) >= 1
     stage = Usd.Stage.Open(str(out / "run.usdc"))
