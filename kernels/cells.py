@@ -2,15 +2,17 @@
 
 A HashGrid query walks its candidates through an iterator and an index array, so each candidate
 is a branchy step and a scattered read. Here the set is copied in the order of a uniform grid of
-cells (row-major, side `radius / CELLS_PER_RADIUS`): the fluid first, by cell, then the ghosts,
-by cell. The cells of one grid row that a particle's support can reach are then one contiguous
-run of positions, for the fluid and for the ghosts, and the pair loop reads them in order. A
-fluid pair is evaluated once, by its lower position: for the fluid runs this is a lower bound
-on the run, not a test per candidate.
+cells (row-major): the fluid first, by cell, then the ghosts, by cell. The cells of one grid row
+that a particle's support can reach are then one contiguous run of positions, for the fluid and
+for the ghosts, and the pair loop reads them in order. A fluid pair is evaluated once, by its
+lower position: for the fluid runs this is a lower bound on the run, not a test per candidate.
 
-Cells of half the support radius: a particle's 5 x 5 cells cover 6.25 r^2 against the 9 r^2 of
-3 x 3 cells of one radius (fewer candidates per neighbour), and a row is still one run. A
-particle outside the grid (a splash above the tank, a ghost beyond a wall) is counted in the
+Cells of half the support radius in height and a quarter in width: the support reaches two rows
+up and down, each row one run. The narrow columns let a run end closer to the support circle,
+and the two outer rows, which the circle crosses in a chord no wider than 1.7 radii, run only
+over the chord's columns (`reach_of`): the runs cover 4.85 r^2 on average against the 6.25 r^2 of
+5 x 5 square cells of half a radius, a fifth fewer candidates for the distance test to reject.
+A particle outside the grid (a splash above the tank, a ghost beyond a wall) is counted in the
 nearest cell of the border: the runs of any particle within reach of it still include that cell,
 so no neighbour is lost, and the distance test rejects the rest.
 """
@@ -19,7 +21,8 @@ import warp as wp
 from .eos import TaitEOS, tait_sound_speed_of_state
 from .neighbours import NeighbourSet, planar
 
-CELLS_PER_RADIUS = wp.constant(2)
+CELL_ROWS_PER_RADIUS = wp.constant(2)
+CELL_COLUMNS_PER_RADIUS = wp.constant(4)
 
 
 @wp.struct
@@ -49,10 +52,14 @@ class CellOrderedSet:
     """Positions [0, n_fluid) hold the fluid, the rest the ghosts. start[k] is the first fluid
     position of cell k, start[n_cells + k] the first ghost position of cell k (n_cells = nx * ny,
     start has 2 n_cells + 1 entries). index[j]: the particle's index in the NeighbourSet (for the
-    fluid, its index in the state arrays)."""
+    fluid, its index in the state arrays). The cells are `radius` / CELL_COLUMNS_PER_RADIUS wide
+    and `radius` / CELL_ROWS_PER_RADIUS high, `radius` the support radius the set is made for."""
 
     origin: wp.vec2  # corner of cell (0, 0)
-    inv_size: float  # 1 / cell side
+    inv_width: float  # 1 / cell width
+    height: float  # cell height
+    inv_height: float
+    radius: float
     nx: int
     ny: int
     start: wp.array(dtype=int)
@@ -64,37 +71,89 @@ class CellOrderedSet:
     face: wp.array(dtype=int)
 
 
+@wp.struct
+class Reach:
+    """The cells a point's support reaches: the rows [row_first, row_end), each over the columns
+    [full_first, full_last], except the outer rows two cells below and above the point's
+    (low_row, high_row), over the columns of the support circle's chord there."""
+
+    row_first: int
+    row_end: int
+    low_row: int
+    high_row: int
+    full_first: int
+    full_last: int
+    low_first: int
+    low_last: int
+    high_first: int
+    high_last: int
+
+
 @wp.func
 def cell_of(cs: CellOrderedSet, x: wp.vec2):
     """(column, row) of the cell holding x, clamped to the grid."""
-    ix = wp.clamp(int(wp.floor((x[0] - cs.origin[0]) * cs.inv_size)), 0, cs.nx - 1)
-    iy = wp.clamp(int(wp.floor((x[1] - cs.origin[1]) * cs.inv_size)), 0, cs.ny - 1)
+    ix = wp.clamp(int(wp.floor((x[0] - cs.origin[0]) * cs.inv_width)), 0, cs.nx - 1)
+    iy = wp.clamp(int(wp.floor((x[1] - cs.origin[1]) * cs.inv_height)), 0, cs.ny - 1)
     return ix, iy
 
 
 @wp.func
-def reach_rows(cs: CellOrderedSet, iy: int):
-    """[first, end) of the grid rows within a support radius of row iy. A pass over a point's
-    neighbours walks, for the fluid (ghosts = 0) and then the ghosts (ghosts = 1), each of these
-    rows' run (`row_run`)."""
-    return wp.max(iy - CELLS_PER_RADIUS, 0), wp.min(iy + CELLS_PER_RADIUS, cs.ny - 1) + 1
+def chord_columns(cs: CellOrderedSet, x: wp.vec2, gap: float):
+    """[first, last] columns of the support circle around x over a band `gap` away vertically.
+    The margin (a thousandth of a radius) covers the rounding of cell_of and of the band's edge."""
+    margin = 1.0e-3 * cs.radius
+    g = wp.max(gap - margin, 0.0)
+    half = wp.sqrt(wp.max(cs.radius * cs.radius - g * g, 0.0)) + margin
+    first = wp.clamp(int(wp.floor((x[0] - half - cs.origin[0]) * cs.inv_width)), 0, cs.nx - 1)
+    last = wp.clamp(int(wp.floor((x[0] + half - cs.origin[0]) * cs.inv_width)), 0, cs.nx - 1)
+    return first, last
 
 
 @wp.func
-def row_run(cs: CellOrderedSet, ghosts: int, row: int, ix: int):
+def reach_of(cs: CellOrderedSet, x: wp.vec2) -> Reach:
+    """The cells within a support radius of x (Reach). The outer rows' chords are taken at the
+    distance from x to the near edge of their band, whose far side may extend past the grid (a
+    border row holds what lies beyond)."""
+    ix, iy = cell_of(cs, x)
+    reach = Reach()
+    reach.row_first = wp.max(iy - CELL_ROWS_PER_RADIUS, 0)
+    reach.row_end = wp.min(iy + CELL_ROWS_PER_RADIUS, cs.ny - 1) + 1
+    reach.low_row = iy - CELL_ROWS_PER_RADIUS
+    reach.high_row = iy + CELL_ROWS_PER_RADIUS
+    reach.full_first = wp.max(ix - CELL_COLUMNS_PER_RADIUS, 0)
+    reach.full_last = wp.min(ix + CELL_COLUMNS_PER_RADIUS, cs.nx - 1)
+    low_top = cs.origin[1] + float(reach.low_row + 1) * cs.height
+    high_bottom = cs.origin[1] + float(reach.high_row) * cs.height
+    low_first, low_last = chord_columns(cs, x, x[1] - low_top)
+    high_first, high_last = chord_columns(cs, x, high_bottom - x[1])
+    reach.low_first = low_first
+    reach.low_last = low_last
+    reach.high_first = high_first
+    reach.high_last = high_last
+    return reach
+
+
+@wp.func
+def row_run(cs: CellOrderedSet, ghosts: int, row: int, reach: Reach):
     """[first, end) positions of the fluid (ghosts = 0) or ghosts (ghosts = 1) in the cells of
-    `row` within reach of column ix."""
+    `row` within `reach`."""
+    first = reach.full_first
+    last = reach.full_last
+    if row == reach.low_row:
+        first = reach.low_first
+        last = reach.low_last
+    elif row == reach.high_row:
+        first = reach.high_first
+        last = reach.high_last
     base = ghosts * cs.nx * cs.ny + row * cs.nx
-    x0 = wp.max(ix - CELLS_PER_RADIUS, 0)
-    x1 = wp.min(ix + CELLS_PER_RADIUS, cs.nx - 1)
-    return cs.start[base + x0], cs.start[base + x1 + 1]
+    return cs.start[base + first], cs.start[base + last + 1]
 
 
 @wp.func
-def row_run_after(cs: CellOrderedSet, ghosts: int, row: int, ix: int, a: int):
+def row_run_after(cs: CellOrderedSet, ghosts: int, row: int, reach: Reach, a: int):
     """row_run for the passes that evaluate a fluid pair once, by its lower position (the other
     particle's share going into a row): the fluid of the run after position a, and every ghost."""
-    run_first, run_end = row_run(cs, ghosts, row, ix)
+    run_first, run_end = row_run(cs, ghosts, row, reach)
     if ghosts == 0:
         run_first = wp.max(run_first, a + 1)
     return run_first, run_end

@@ -14,7 +14,7 @@ import functools
 
 import warp as wp
 
-from .cells import CellOrderedSet, cell_of, reach_rows, row_run
+from .cells import CellOrderedSet, reach_of, row_run
 
 # det(A) of a full kernel support is about 1/4 (Gaussian, unit-h moments of 1/2 each); a tenth of a
 # percent of that marks a near-singular moment matrix.
@@ -40,11 +40,10 @@ def mls_density_kernel(smoothing):
         s = wp.vec3(0.0)
         radius2 = radius * radius
         inv_h = 1.0 / h
-        ix, iy = cell_of(cs, xa)
-        row_first, row_end = reach_rows(cs, iy)
+        reach = reach_of(cs, xa)
         for ghosts in range(2):  # the fluid's runs (a included), then the ghosts'
-            for row in range(row_first, row_end):
-                run_first, run_end = row_run(cs, ghosts, row, ix)
+            for row in range(reach.row_first, reach.row_end):
+                run_first, run_end = row_run(cs, ghosts, row, reach)
                 for b in range(run_first, run_end):
                     r_ab = xa - cs.motion[b].x
                     r2 = wp.dot(r_ab, r_ab)

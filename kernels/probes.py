@@ -4,7 +4,7 @@ import math
 
 import warp as wp
 
-from .cells import CellOrderedSet, cell_of, reach_rows, row_run
+from .cells import CellOrderedSet, reach_of, row_run
 from .neighbours import planar
 
 # Below this kernel coverage sum_b V_b W_ab a probe point is taken as dry (atmospheric, P = 0): a
@@ -29,11 +29,10 @@ def shepard_pressure_kernel(smoothing):
         radius2 = radius * radius
         coverage = float(0.0)
         weighted = float(0.0)
-        ix, iy = cell_of(cs, xi)
-        row_first, row_end = reach_rows(cs, iy)
+        reach = reach_of(cs, xi)
         for ghosts in range(2):
-            for row in range(row_first, row_end):
-                run_first, run_end = row_run(cs, ghosts, row, ix)
+            for row in range(reach.row_first, reach.row_end):
+                run_first, run_end = row_run(cs, ghosts, row, reach)
                 for b in range(run_first, run_end):
                     r_ab = xi - cs.motion[b].x
                     r2 = wp.dot(r_ab, r_ab)
@@ -100,10 +99,9 @@ def connected_extreme(
     if xa[0] < box_lo[0] or xa[0] > box_hi[0] or xa[1] < box_lo[1] or xa[1] > box_hi[1]:
         return
     r2max = connect_radius * connect_radius
-    ix, iy = cell_of(cs, xa)
-    row_first, row_end = reach_rows(cs, iy)
-    for row in range(row_first, row_end):
-        run_first, run_end = row_run(cs, 0, row, ix)  # the fluid's run of the row
+    reach = reach_of(cs, xa)
+    for row in range(reach.row_first, reach.row_end):
+        run_first, run_end = row_run(cs, 0, row, reach)  # the fluid's run of the row
         for b in range(run_first, run_end):
             d = xa - cs.motion[b].x
             if b != a and wp.dot(d, d) < r2max:

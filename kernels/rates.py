@@ -44,10 +44,24 @@ import functools
 import warp as wp
 
 from .bodies import BodyFaces
-from .cells import CellOrderedSet, cell_of, reach_rows, row_run_after
+from .cells import CellOrderedSet, reach_of, row_run_after
 from .eos import TaitEOS
 from .reduce import rows_reaching
 from .shifting import ShiftingSums, concentration_terms
+
+
+@wp.func
+def larger(a: float, b: float) -> float:
+    """max(a, b) as one select. Warp's float max keeps C's NaN semantics (a compare, a NaN test and
+    two selects), which cost the pair loop 8 % for its three min/max a pair (measured); the same
+    value wherever b is a number."""
+    return wp.where(a > b, a, b)
+
+
+@wp.func
+def smaller(a: float, b: float) -> float:
+    """min(a, b) as one select (see `larger`)."""
+    return wp.where(a < b, a, b)
 
 
 @functools.cache
@@ -104,11 +118,10 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         grad_rho = wp.vec2(0.0, 0.0)
         grad_v = wp.mat22(0.0)
         last_b = a  # the last position this particle writes in its rows
-        ix, iy = cell_of(cs, xa)
-        row_first, row_end = reach_rows(cs, iy)
+        reach = reach_of(cs, xa)
         for ghosts in range(2):  # the fluid's runs, then the ghosts'
-            for row in range(row_first, row_end):
-                run_first, run_end = row_run_after(cs, ghosts, row, ix, a)  # a fluid pair once
+            for row in range(reach.row_first, reach.row_end):
+                run_first, run_end = row_run_after(cs, ghosts, row, reach, a)  # a fluid pair once
                 for b in range(run_first, run_end):
                     motion_b = cs.motion[b]
                     r_ab = xa - motion_b.x
@@ -142,7 +155,7 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             # mu clamped to <= 0 it vanishes for the others without a branch: whether a
                             # pair approaches is a coin toss the CPU mispredicts, which cost more than
                             # the division this evaluates for every pair
-                            mu_in = wp.min(mu, 0.0)
+                            mu_in = smaller(mu, 0.0)
                             c_ab = 0.5 * (c_a + state_b.c)
                             coef += (-alpha * c_ab * mu_in + beta * mu_in * mu_in) / (0.5 * (rho_a + rho_b))
                         force_factor = coef * grad_factor_ab  # the force per unit mass of each side over r_ab
@@ -173,10 +186,10 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             wp.atomic_add(rate_rows, slot, b, wp.vec3(drho_b, share_b[0], share_b[1]))
                             # b's limit, c_b + |mu_ab|, is taken here: the step needs only the smallest
                             # limit of all, so no row has to carry it to b
-                            signal = wp.max(signal, wp.max(c_a, state_b.c) + mu_abs)
+                            signal = larger(larger(c_a, state_b.c) + mu_abs, signal)
                             last_b = wp.max(last_b, b)
                         else:
-                            signal = wp.max(signal, c_a + mu_abs)  # a ghost has no time step of its own
+                            signal = larger(c_a + mu_abs, signal)  # a ghost has no time step of its own
                             if wp.static(body_coupling):
                                 k = cs.owner[b]
                                 if k >= 0:

@@ -52,13 +52,12 @@ def neighbour_set(x, v=None, rho=None, m=None, p=None, radius=0.1, device="cpu")
 def cell_ordered_like(x, radius, cells_margin=1, device="cpu"):
     """An empty CellOrderedSet whose grid covers the points x with `cells_margin` cells to spare
     on each side (0 or less: points beyond the grid, counted in its border cells)."""
-    from warpsph.kernels.cells import CELLS_PER_RADIUS
-    from warpsph.neighbours import cell_ordered_set
+    from warpsph.neighbours import cell_ordered_set, cell_sizes
 
-    size = radius / int(CELLS_PER_RADIUS)
+    size = np.array(cell_sizes(radius))
     lo = x.min(axis=0) - cells_margin * size
     dims = np.maximum(np.ceil((x.max(axis=0) - lo) / size).astype(int) + 1 + cells_margin, 1)
-    return cell_ordered_set(tuple(dims), size, lo, len(x), device)
+    return cell_ordered_set(tuple(dims), radius, lo, len(x), device)
 
 
 def in_cell_order(nb, x, radius, eos=None, cells_margin=1, n_fluid=None, device="cpu"):

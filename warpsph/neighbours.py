@@ -102,10 +102,9 @@ class NeighbourPipeline:
             self.body_accel = body_accel
         self.grid = wp.HashGrid(*model.grid_dims, device=model.device)
         self._grid_current = False
-        self.cell_size = model.radius / int(cells.CELLS_PER_RADIUS)
         # cells over the tank and the ghost layer around it; what lies beyond counts in the border cells
-        self.cell_dims = (int(np.ceil((model.scene.tank.length + 2 * model.radius) / self.cell_size)) + 1,
-                          int(np.ceil((model.scene.tank.height + 2 * model.radius) / self.cell_size)) + 1)
+        self.cell_dims = cell_dims((model.scene.tank.length + 2 * model.radius, model.scene.tank.height + 2 * model.radius),
+                                   model.radius)
         self.launch = LaunchCache(model.device)
         self.ghost_counter = wp.zeros(1, dtype=int, device=model.device)
         self._read_ghost_counter = host_reader(self.ghost_counter)
@@ -146,7 +145,7 @@ class NeighbourPipeline:
         nb.owner = wp.array(np.full(total, int(OWNER_FLUID), dtype=np.int32), dtype=int, device=dev)
         nb.face = wp.full(total, -1, dtype=int, device=dev)
         self._nb = nb
-        self._cell_ordered = cell_ordered_set(self.cell_dims, self.cell_size, -self.model.radius, total, dev)
+        self._cell_ordered = cell_ordered_set(self.cell_dims, self.model.radius, -self.model.radius, total, dev)
         self.cell_sort = CellSort(self._cell_ordered, total)
 
     @property
@@ -244,12 +243,25 @@ class NeighbourPipeline:
             wp.copy(getattr(self._nb, name), getattr(old, name), count=self.n_fluid)
 
 
-def cell_ordered_set(dims: tuple, cell_size: float, origin, capacity: int, device) -> cells.CellOrderedSet:
-    """An empty CellOrderedSet for up to `capacity` particles over dims = (nx, ny) cells of side
-    `cell_size`, cell (0, 0) with its corner at `origin` (a number: on the diagonal, or (x, y))."""
+def cell_sizes(radius: float) -> tuple:
+    """(width, height) of the cells of a CellOrderedSet for the support radius `radius`."""
+    return radius / int(cells.CELL_COLUMNS_PER_RADIUS), radius / int(cells.CELL_ROWS_PER_RADIUS)
+
+
+def cell_dims(extent, radius: float) -> tuple:
+    """(nx, ny) cells of cell_sizes(radius) covering a box of `extent` (width, height) from its
+    corner, with one to spare."""
+    return tuple(int(np.ceil(e / size)) + 1 for e, size in zip(extent, cell_sizes(radius)))
+
+
+def cell_ordered_set(dims: tuple, radius: float, origin, capacity: int, device) -> cells.CellOrderedSet:
+    """An empty CellOrderedSet for up to `capacity` particles over dims = (nx, ny) cells for the
+    support radius `radius` (cell_sizes), cell (0, 0) with its corner at `origin` (a number: on
+    the diagonal, or (x, y))."""
     cs = cells.CellOrderedSet()
     cs.origin = wp.vec2(*np.broadcast_to(np.asarray(origin, dtype=float), 2))
-    cs.inv_size = 1.0 / cell_size
+    width, height = cell_sizes(radius)
+    cs.inv_width, cs.height, cs.inv_height, cs.radius = 1.0 / width, height, 1.0 / height, radius
     cs.nx, cs.ny = int(dims[0]), int(dims[1])
     cs.start = wp.zeros(2 * cs.nx * cs.ny + 1, dtype=int, device=device)
     cs.index = wp.zeros(capacity, dtype=int, device=device)

@@ -2,7 +2,7 @@
 import numpy as np
 import warp as wp
 
-from warpsph.kernels.cells import CELLS_PER_RADIUS
+from warpsph.neighbours import cell_sizes
 from warpsph.kernels.neighbours import OWNER_WALL
 from sph_fixtures import in_cell_order, neighbour_set
 
@@ -30,7 +30,7 @@ def test_cell_order_is_a_stable_sort_by_cell_with_the_fluid_first():
     index = cs.index.numpy()[:len(x)]
     assert sorted(index) == list(range(len(x)))
     assert np.all(index[:n] < n) and np.all(index[n:] >= n)
-    size = radius / int(CELLS_PER_RADIUS)
+    size = np.array(cell_sizes(radius))
     origin = cs.origin
     raw = np.floor((x[index] - [origin[0], origin[1]]) / size).astype(int)
     for axis, cells in ((0, cs.nx), (1, cs.ny)):  # points beyond the grid on both sides of each axis
