@@ -5,7 +5,7 @@ import numpy as np
 import warp as wp
 
 from .kernels import probes as probe_kernels
-from .launches import LaunchCache
+from .launches import LaunchCache, host_filler, host_reader
 
 SENSOR_FACE_POINTS = 5  # points across a sensor's face for a face-averaged pressure
 
@@ -41,6 +41,12 @@ class ProbeSet:
                          if self._gauges else None)
         self._gauge_out = wp.zeros(len(self._gauges), dtype=float, device=dev) if self._gauges else None
         self._extreme_out = wp.zeros(1, dtype=float, device=dev)
+        # the host's side of the outputs through views made once (host_reader, host_filler)
+        self._read_pressure = host_reader(self._pressure_out) if points else None
+        self._read_gauges = host_reader(self._gauge_out) if self._gauges else None
+        self._clear_gauges = host_filler(self._gauge_out) if self._gauges else None
+        self._read_extreme = host_reader(self._extreme_out)
+        self._reset_extreme = host_filler(self._extreme_out)
         self._shepard = probe_kernels.shepard_pressure_kernel(model.smoothing)
         self.launch = LaunchCache(dev)
         self.bodies = BodyMonitor(model, self.launch) if model.bodies is not None else None
@@ -67,15 +73,15 @@ class ProbeSet:
             self.launch(self._shepard, self._points.shape[0],
                         [neighbours.cell_ordered, self._points, m.h, m.radius, self._pressure_out, self._coverage_out],
                         key="points")
-            values = self._pressure_out.numpy()
+            values = self._read_pressure()
             for i, a, b in self._pressure_slices:
                 out[i] = values[a:b].mean()
         if self._gauge_x is not None:
-            self._gauge_out.zero_()
+            self._clear_gauges(0.0)
             wp.launch(probe_kernels.wave_gauge_height, dim=solver.n_fluid,
                       inputs=[state.x, neighbours.masses, state.rho, self._gauge_x, m.h, self._gauge_out],
                       device=m.device)
-            values = self._gauge_out.numpy()
+            values = self._read_gauges()
             for k, (i, _x) in enumerate(self._gauges):
                 out[i] = values[k]
         for i, kind in self._extremes:
@@ -90,10 +96,10 @@ class ProbeSet:
             lo, hi, axis = wp.vec2(-big, -big), wp.vec2(big, band), 0
         else:  # column_height: the highest water at the left wall
             lo, hi, axis = wp.vec2(-big, -big), wp.vec2(band, big), 1
-        self._extreme_out.fill_(-big)
+        self._reset_extreme(-big)
         self.launch(probe_kernels.connected_extreme, n_fluid, [cs, lo, hi, axis, 1.5 * m.dx, self._extreme_out],
                     key=kind)
-        value = float(self._extreme_out.numpy()[0])
+        value = float(self._read_extreme()[0])
         # a particle centre sits dx/2 inside the edge of the water it represents
         return value + 0.5 * m.dx if value > -big else float("nan")
 
@@ -184,12 +190,22 @@ class BodyMonitor:
         self._face_force = -self.face_ds[:, None] * self.face_normal
         self._bin_pressure = -self.bin_normal / self.bin_width[:, None]
         self._sensor_weights = self._sensor_weight_matrix()
+        self._host_views = {}
         self.last = None
+
+    def _host(self, array: wp.array) -> np.ndarray:
+        """`array` on the host, through a view made once per array (launches.host_reader): six
+        arrays a sample, every step on the wedges, where Warp's numpy() took about 10 us each.
+        The arrays are the state's and the solver's, which keep their memory; the caller copies."""
+        entry = self._host_views.get(id(array))
+        if entry is None or entry[0] is not array:
+            entry = self._host_views[id(array)] = (array, host_reader(array))
+        return entry[1]()
 
     def wall_pressure(self, loads: dict) -> np.ndarray:
         """Pressure of every wall bin from the force the fluid exchanged with the ghosts there in
         the last evaluation: p = -F_bin . n / bin width. Its integral is the body force."""
-        f = loads["wall_force"].numpy().astype(np.float64)
+        f = self._host(loads["wall_force"]).astype(np.float64)
         return np.sum(f * self._bin_pressure, axis=1)
 
     def _sensor_weight_matrix(self) -> np.ndarray:
@@ -227,8 +243,8 @@ class BodyMonitor:
                                                                self._points], key="faces")
         self.launch(self._shepard, n_points, [cell_ordered, self._points, m.h, m.radius, self._pressure,
                                               self._coverage], key="faces")
-        pos = state.body.pos.numpy().astype(np.float64)
-        face_p = self._pressure.numpy().astype(np.float64)
+        pos = self._host(state.body.pos).astype(np.float64)
+        face_p = self._host(self._pressure).astype(np.float64)
         # pressure integral F = -sum p n ds over the faces inside the domain (x >= 0 with a symmetry
         # plane, then doubled for y like the momentum-exchange force)
         dF = face_p[:, None] * self._face_force
@@ -244,9 +260,9 @@ class BodyMonitor:
         self.last = {
             "wall_pressure": bins,
             "position": pos,
-            "velocity": state.body.vel.numpy().astype(np.float64),
-            "acceleration": loads["accel"].numpy().astype(np.float64),
-            "force": loads["force"].numpy().astype(np.float64),
+            "velocity": self._host(state.body.vel).astype(np.float64),
+            "acceleration": self._host(loads["accel"]).astype(np.float64),
+            "force": self._host(loads["force"]).astype(np.float64),
             "force_pressure": f_pressure,
             "face_pressure": face_p,
         }
