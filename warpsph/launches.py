@@ -119,6 +119,12 @@ class LaunchCache:
         wp.launch (which records nothing for it either)."""
         if dim == 0:
             return  # no ghosts at this build, for one
+        entries = self._recorded.get((kernel, key))
+        if entries:  # the usual case, answered first: the last recording's inputs, all of them
+            last = entries[0]
+            if dim == last.dim and all(map(operator.is_, inputs, last.inputs)):
+                last.launch()
+                return
         self.prepare(kernel, dim, inputs, key).launch()
 
     def prepare(self, kernel, dim: int, inputs: list, key=None) -> _Recorded:
