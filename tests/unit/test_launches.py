@@ -46,6 +46,21 @@ def test_replay_repacks_what_changed():
     np.testing.assert_array_equal(out.numpy(), [2, 4, 0, 0])
 
 
+def test_the_same_inputs_at_another_size_launch_at_that_size():
+    """The replay of a launch with the very inputs of the last one (answered before any lookup)
+    still takes the new size."""
+    launch = LaunchCache("cpu")
+    out = wp.zeros(4, dtype=float, device="cpu")
+    inputs = [_scaled([1, 2, 3, 4], 1.0), 0.0, out]
+    launch(scale_into, 2, inputs)
+    np.testing.assert_array_equal(out.numpy(), [1, 2, 0, 0])
+    launch(scale_into, 4, inputs)
+    np.testing.assert_array_equal(out.numpy(), [1, 2, 3, 4])
+    out.zero_()
+    launch(scale_into, 3, inputs)
+    np.testing.assert_array_equal(out.numpy(), [1, 2, 3, 0])
+
+
 def test_keys_keep_their_own_arguments():
     """Two launches of one kernel that alternate (the predictor and corrector of a step) replay with
     their own arguments, each recorded once."""
