@@ -21,7 +21,9 @@ and one for the ghosts, and the rates are written at cell-order positions. The k
 smoothing function, on whether the scene has viscosity (alpha or beta > 0), density diffusion
 (delta > 0) and bodies, so a scene pays only for the terms it uses; and, for the last evaluation
 of a step in a scene with particle shifting, on taking the shifting's sums in the same pass
-(`shifting`: the terms of kernels/shifting.py, eq. 1-3 there, into their rows of the slice). The Gaussian's
+(`shifting`: the terms of kernels/shifting.py, eq. 1-3 there, into their rows of the slice), and on
+taking the time step's limit (`time_step`: not in the predictor-corrector's corrector, whose limit no
+step uses). The Gaussian's
 exp(-q^2) is read from `exp_table` (kernels/smoothing.py, `tabulated_exp`), as accurate as expf and
 cheaper in this loop. With bodies, the force each
 fluid particle exchanges with a body's ghosts is also binned along the faces (bins of one dx):
@@ -66,7 +68,7 @@ def smaller(a: float, b: float) -> float:
 
 @functools.cache
 def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, diffusion: bool = False,
-                               shifting: bool = False):
+                               shifting: bool = False, time_step: bool = True):
     grad_factor, w2_grad_factor = smoothing.grad_factor_tabulated, smoothing.w2_grad_factor_tabulated
 
     @wp.kernel(module="unique")
@@ -184,12 +186,14 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                                 drho_b -= diffusion_scale * (m_a / rho_a) * diffusion_ab
                             share_b = (m_a * force_factor) * r_ab
                             wp.atomic_add(rate_rows, slot, b, wp.vec3(drho_b, share_b[0], share_b[1]))
-                            # b's limit, c_b + |mu_ab|, is taken here: the step needs only the smallest
-                            # limit of all, so no row has to carry it to b
-                            signal = larger(larger(c_a, state_b.c) + mu_abs, signal)
+                            if wp.static(time_step):
+                                # b's limit, c_b + |mu_ab|, is taken here: the step needs only the smallest
+                                # limit of all, so no row has to carry it to b
+                                signal = larger(larger(c_a, state_b.c) + mu_abs, signal)
                             last_b = wp.max(last_b, b)
                         else:
-                            signal = larger(c_a + mu_abs, signal)  # a ghost has no time step of its own
+                            if wp.static(time_step):
+                                signal = larger(c_a + mu_abs, signal)  # a ghost has no time step of its own
                             if wp.static(body_coupling):
                                 k = cs.owner[b]
                                 if k >= 0:
@@ -211,7 +215,8 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
             wp.atomic_add(shift_sums.div_r, slot, a, div_r)
             wp.atomic_add(shift_sums.grad_rho, slot, a, grad_rho)
             wp.atomic_add(shift_sums.grad_v, slot, a, grad_v)
-        signal_speed[a] = signal
+        if wp.static(time_step):
+            signal_speed[a] = signal
         wp.atomic_max(written_end, slot, last_b + 1)
 
     return continuity_momentum
@@ -229,6 +234,7 @@ def sum_rate_rows(
     drho_dt: wp.array(dtype=float),
     accel: wp.array(dtype=wp.vec2),
     dt_min: wp.array(dtype=float),
+    time_step: int,
 ):
     """The rates of each fluid particle from the rows of the slices (eq. 8, eq. 11 + g), from cell
     order (`index`: position -> fluid index) back to the state's order. Slice k (its particles
@@ -244,7 +250,8 @@ def sum_rate_rows(
     gives the second as `signal_speed` (in cell order): the largest c + |mu_ab| over the pairs a
     particle evaluated, its own sound speed and its partner's, so the minimum over particles is
     that of h/(c_a + max_b |mu_ab|), to the bit. dt_min must be reset before the launch; its
-    atomic minimum is safe in one CPU launch, and on CUDA."""
+    atomic minimum is safe in one CPU launch, and on CUDA. With `time_step` 0 (an evaluation whose
+    limit no step uses, from a rates pass specialised without it) dt_min is left alone."""
     j = wp.tid()
     first, own = rows_reaching(j, row_first, written_end, rate_rows.shape[1])
     drho = float(0.0)
@@ -258,6 +265,8 @@ def sum_rate_rows(
     drho_dt[i] = drho
     f_a = acc + gravity
     accel[i] = f_a
+    if time_step == 0:
+        return
     dt_force = wp.sqrt(h / wp.max(wp.length(f_a), 1.0e-12))
     dt_cv = h / signal_speed[j]
     wp.atomic_min(dt_min, 0, wp.min(dt_force, dt_cv))

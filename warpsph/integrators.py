@@ -24,6 +24,9 @@ class PredictorCorrector:
     name = "predictor_corrector"
     evaluations_per_step = 2
     needs_history = False
+    # whether the corrector's evaluation takes the time step's limit: here the step's dt comes from
+    # the predictor's, so the corrector's pass goes without it (the same bits, a little less work)
+    corrector_takes_time_step = False
 
     def __init__(self, solver):
         self.solver = solver
@@ -53,7 +56,8 @@ class PredictorCorrector:
             half = self.body_half
             s.launch(body_kernels.body_euler_update, s.n_bodies,
                      [body.pos, body.vel, body.vel, s.body_accel, 0.5 * dt, half.pos, half.vel], key="predictor")
-        s.eval_rates(self.x_half, self.v_half, self.rho_half, self.body_half, last_of_step=True)
+        s.eval_rates(self.x_half, self.v_half, self.rho_half, self.body_half, last_of_step=True,
+                     time_step=self.corrector_takes_time_step)
         s.launch(integrate.euler_update, s.n_fluid,
                  [state.x, state.v, state.rho, self.v_half, s.accel, s.drho_dt, dt, state.x, state.v, state.rho],
                  key="corrector")
@@ -73,6 +77,7 @@ class PredictorCorrector:
 class PredictEvaluateCorrect(PredictorCorrector):
     name = "pec"
     evaluations_per_step = 1
+    corrector_takes_time_step = True  # the next step's dt
 
     def __init__(self, solver):
         super().__init__(solver)

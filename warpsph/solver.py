@@ -35,7 +35,10 @@ class Solver:
         self.has_bodies = model.bodies is not None
         self.n_bodies = len(model.bodies.names) if self.has_bodies else 0
         terms = dict(body_coupling=self.has_bodies, diffusion=model.scene.numerics.delta > 0.0)
-        self.rates_kernel = rates.continuity_momentum_kernel(sm, model.artificial_viscosity, **terms)
+        # the rates pass by (with the shifting's sums, with the time step's limit); each is compiled
+        # at its first launch, so a scene compiles only those its integrator uses
+        self.rates_kernels = {(False, limit): rates.continuity_momentum_kernel(
+            sm, model.artificial_viscosity, time_step=limit, **terms) for limit in (True, False)}
         self.body_faces = empty_faces(dev)
         self.wall_force = wp.zeros(1, dtype=wp.vec2, device=dev)
         self.no_body_pos = wp.zeros(1, dtype=wp.vec2, device=dev)
@@ -60,8 +63,8 @@ class Solver:
         self.inv_w_at_dx = 0.0
         if self.has_shifting:
             # the step's last evaluation also takes the shifting's sums, in the same pass
-            self.rates_shifting_kernel = rates.continuity_momentum_kernel(sm, model.artificial_viscosity,
-                                                                          shifting=True, **terms)
+            self.rates_kernels.update({(True, limit): rates.continuity_momentum_kernel(
+                sm, model.artificial_viscosity, shifting=True, time_step=limit, **terms) for limit in (True, False)})
             self.inv_w_at_dx = 1.0 / float(sm.w(model.dx, model.h))  # the anti-clumping reference 1 / W(dx)
         self._shifting_sums_taken = False
 
@@ -125,11 +128,14 @@ class Solver:
 
     # -- rates ----------------------------------------------------------------------------------
     def eval_rates(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None,
-                   last_of_step: bool = False) -> None:
+                   last_of_step: bool = False, time_step: bool = True) -> None:
         """drho/dt (eq. 8) and du/dt (eq. 11-13) of the given fluid state into self.drho_dt,
         self.accel; with bodies, the fluid force on each body and its acceleration too.
         `last_of_step`: the step's last evaluation (the integrator says which), whose pass also
-        takes the sums of the particle shifting where the scene has it (shift_particles)."""
+        takes the sums of the particle shifting where the scene has it (shift_particles).
+        `time_step`: whether this evaluation takes the time step's limit (time_step() reads it);
+        the predictor-corrector's corrector does not, its step's time step being the predictor's
+        (the limit left is then the last evaluation's that took one)."""
         m = self.model
         num = m.scene.numerics
         self.neighbours.build(x, v, rho, body)
@@ -143,14 +149,15 @@ class Solver:
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows, self.shifting_sums,
                   self.inv_w_at_dx, self.exp_table]
         with_shifting = self.has_shifting and last_of_step
-        self._launch_sliced(self.rates_shifting_kernel if with_shifting else self.rates_kernel, inputs, slot=True)
+        self._launch_sliced(self.rates_kernels[(with_shifting, time_step)], inputs, slot=True)
         self._shifting_sums_taken = with_shifting
         self.launch(reduce.running_max, 1, [self.written_end])
         # one thread: split over two, this pass (bound by memory traffic) was not faster
-        self._reset_dt_min(1.0e30)
+        if time_step:
+            self._reset_dt_min(1.0e30)
         self.launch(rates.sum_rate_rows, self.n_fluid,
                     [self.rate_rows, self.row_first, self.written_end, cell_ordered.index, m.gravity,
-                     self.signal_speed, m.h, self.drho_dt, self.accel, self.dt_min])
+                     self.signal_speed, m.h, self.drho_dt, self.accel, self.dt_min, int(time_step)])
         if self.has_bodies:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
                 self.launch(reduce.sum_rows, total.shape[0], [rows, total], key=id(total))

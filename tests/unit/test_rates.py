@@ -20,12 +20,13 @@ def _eos(c0=20.0):
 
 
 def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0,
-           slices=1, with_signal=False, cells_margin=1, with_dt=False):
+           slices=1, with_signal=False, cells_margin=1, with_dt=False, time_step=True):
     """The kernel as the solver runs it: on the set in cell order (`cells_margin`: spare cells
     of the grid around the points; negative: points beyond it), `slices` launches over
     contiguous ranges, each adding to its own row, then the rows summed. `with_signal`: also each
     particle's largest c + |mu_ab| over the pairs it evaluated; `with_dt`: that, the time-step
-    limit taken with the sum, and the sound speeds, all in the state's order."""
+    limit taken with the sum, and the sound speeds, all in the state's order. `time_step` False:
+    the pass and the sum specialised without the limit (the predictor-corrector's corrector)."""
     radius = sm.support * h
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
     n = len(x)
@@ -35,7 +36,7 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     acc = wp.zeros(n, dtype=wp.vec2)
     signal = wp.zeros(n, dtype=float)
     bf = wp.zeros((slices, 1), dtype=wp.vec2)
-    kernel = continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0)
+    kernel = continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0, time_step=time_step)
     edges = np.linspace(0, n, slices + 1).astype(int)
     row_first = wp.array(edges[:-1], dtype=int)
     written_end = wp.zeros(slices, dtype=int)
@@ -47,7 +48,7 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     wp.launch(running_max, dim=1, inputs=[written_end])
     dt_min = wp.full(1, 1.0e30, dtype=float)
     wp.launch(sum_rate_rows, dim=n, inputs=[rate_rows, row_first, written_end, cs.index, wp.vec2(*gravity), signal, h,
-                                            drho, acc, dt_min])
+                                            drho, acc, dt_min, int(time_step)])
     assert not rate_rows.numpy().any()  # read rows are left cleared for the next pass
     out = drho.numpy().astype(np.float64), acc.numpy().astype(np.float64)
     order = cs.index.numpy()[:n]
@@ -273,3 +274,19 @@ def test_time_step_limit_sees_the_pairs_with_ghosts():
     force = np.sqrt(m.h / np.maximum(np.linalg.norm(s.accel.numpy().astype(np.float64), axis=1), 1e-12))
     assert acoustic.min() < 0.95 * m.h / c[:n].max() and acoustic.min() < force.min()
     assert float(s.dt_min.numpy()[0]) == pytest.approx(min(acoustic.min(), force.min()), rel=1e-5)
+
+
+def test_the_pass_without_the_time_step_gives_the_same_rates_to_the_bit():
+    """The rates pass and the sum specialised without the time step's limit (the
+    predictor-corrector's corrector) give the same drho/dt and du/dt to the bit, and leave the
+    signal speeds and dt_min alone (catches a rate computed inside the limit's branches)."""
+    sm = SMOOTHING_FUNCTIONS["gaussian"]
+    x, v, rho, p, m = _disordered_fluid(3, 0.2, 0.15, 0.01)
+    h = 1.33 * 0.01
+    drho, acc, signal, _c, dt = _rates(sm, x, v, rho, m, p, h, delta=0.1, slices=3, with_dt=True)
+    drho_no, acc_no, signal_no, _c, dt_no = _rates(sm, x, v, rho, m, p, h, delta=0.1, slices=3, with_dt=True,
+                                                   time_step=False)
+    np.testing.assert_array_equal(drho_no, drho)
+    np.testing.assert_array_equal(acc_no, acc)
+    assert np.all(signal > 0.0) and 0.0 < dt < 1.0e30
+    assert not signal_no.any() and dt_no == np.float32(1.0e30)
