@@ -57,7 +57,7 @@ class PredictorCorrector:
             s.launch(body_kernels.body_euler_update, s.n_bodies,
                      [body.pos, body.vel, body.vel, s.body_accel, 0.5 * dt, half.pos, half.vel], key="predictor")
         s.eval_rates(self.x_half, self.v_half, self.rho_half, self.body_half, last_of_step=True,
-                     time_step=self.corrector_takes_time_step)
+                     takes_time_step=self.corrector_takes_time_step)
         s.launch(integrate.euler_update, s.n_fluid,
                  [state.x, state.v, state.rho, self.v_half, s.accel, s.drho_dt, dt, state.x, state.v, state.rho],
                  key="corrector")

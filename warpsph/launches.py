@@ -84,10 +84,14 @@ class _Recorded:
         last = self.inputs
         return all(inputs[i] is last[i] for i in self.fixed)
 
+    def matches(self, inputs: list, dim: int) -> bool:
+        """Whether this recording was last packed with these very inputs and this size."""
+        return dim == self.dim and all(map(operator.is_, inputs, self.inputs))
+
     def update(self, inputs: list, dim: int) -> None:
-        last = self.inputs
-        if dim == self.dim and all(map(operator.is_, inputs, last)):
+        if self.matches(inputs, dim):
             return  # the usual case within a run: the same arrays and structs, the same size
+        last = self.inputs
         cmd, packed = self.cmd, self.packed
         for i, value in enumerate(inputs):
             if value is not last[i]:
@@ -122,7 +126,7 @@ class LaunchCache:
         entries = self._recorded.get((kernel, key))
         if entries:  # the usual case, answered first: the last recording's inputs, all of them
             last = entries[0]
-            if dim == last.dim and all(map(operator.is_, inputs, last.inputs)):
+            if last.matches(inputs, dim):
                 last.launch()
                 return
         self.prepare(kernel, dim, inputs, key).launch()

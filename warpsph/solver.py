@@ -34,11 +34,9 @@ class Solver:
         self.has_walls = len(model.plane_point) > 0
         self.has_bodies = model.bodies is not None
         self.n_bodies = len(model.bodies.names) if self.has_bodies else 0
-        terms = dict(body_coupling=self.has_bodies, diffusion=model.scene.numerics.delta > 0.0)
-        # the rates pass by (with the shifting's sums, with the time step's limit); each is compiled
-        # at its first launch, so a scene compiles only those its integrator uses
-        self.rates_kernels = {(False, limit): rates.continuity_momentum_kernel(
-            sm, model.artificial_viscosity, time_step=limit, **terms) for limit in (True, False)}
+        # the rates pass's terms; the pass itself is specialised per evaluation (_rates_kernel)
+        self._rate_terms = dict(viscosity=model.artificial_viscosity, body_coupling=self.has_bodies,
+                                diffusion=model.scene.numerics.delta > 0.0)
         self.body_faces = empty_faces(dev)
         self.wall_force = wp.zeros(1, dtype=wp.vec2, device=dev)
         self.no_body_pos = wp.zeros(1, dtype=wp.vec2, device=dev)
@@ -62,9 +60,6 @@ class Solver:
         self.has_shifting = model.scene.numerics.shifting > 0.0
         self.inv_w_at_dx = 0.0
         if self.has_shifting:
-            # the step's last evaluation also takes the shifting's sums, in the same pass
-            self.rates_kernels.update({(True, limit): rates.continuity_momentum_kernel(
-                sm, model.artificial_viscosity, shifting=True, time_step=limit, **terms) for limit in (True, False)})
             self.inv_w_at_dx = 1.0 / float(sm.w(model.dx, model.h))  # the anti-clumping reference 1 / W(dx)
         self._shifting_sums_taken = False
 
@@ -128,12 +123,12 @@ class Solver:
 
     # -- rates ----------------------------------------------------------------------------------
     def eval_rates(self, x: wp.array, v: wp.array, rho: wp.array, body: BodyState | None = None,
-                   last_of_step: bool = False, time_step: bool = True) -> None:
+                   last_of_step: bool = False, takes_time_step: bool = True) -> None:
         """drho/dt (eq. 8) and du/dt (eq. 11-13) of the given fluid state into self.drho_dt,
         self.accel; with bodies, the fluid force on each body and its acceleration too.
         `last_of_step`: the step's last evaluation (the integrator says which), whose pass also
         takes the sums of the particle shifting where the scene has it (shift_particles).
-        `time_step`: whether this evaluation takes the time step's limit (time_step() reads it);
+        `takes_time_step`: whether this evaluation takes the time step's limit (time_step() reads it);
         the predictor-corrector's corrector does not, its step's time step being the predictor's
         (the limit left is then the last evaluation's that took one)."""
         m = self.model
@@ -149,15 +144,15 @@ class Solver:
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows, self.shifting_sums,
                   self.inv_w_at_dx, self.exp_table]
         with_shifting = self.has_shifting and last_of_step
-        self._launch_sliced(self.rates_kernels[(with_shifting, time_step)], inputs, slot=True)
+        self._launch_sliced(self._rates_kernel(with_shifting, takes_time_step), inputs, slot=True)
         self._shifting_sums_taken = with_shifting
         self.launch(reduce.running_max, 1, [self.written_end])
         # one thread: split over two, this pass (bound by memory traffic) was not faster
-        if time_step:
+        if takes_time_step:
             self._reset_dt_min(1.0e30)
         self.launch(rates.sum_rate_rows, self.n_fluid,
                     [self.rate_rows, self.row_first, self.written_end, cell_ordered.index, m.gravity,
-                     self.signal_speed, m.h, self.drho_dt, self.accel, self.dt_min, int(time_step)])
+                     self.signal_speed, m.h, self.drho_dt, self.accel, self.dt_min, int(takes_time_step)])
         if self.has_bodies:
             for rows, total in ((self.body_force_rows, self.body_force), (self.wall_force_rows, self.wall_force)):
                 self.launch(reduce.sum_rows, total.shape[0], [rows, total], key=id(total))
@@ -168,6 +163,14 @@ class Solver:
             self.launch(body_kernels.body_acceleration, self.n_bodies,
                         [self.body_motion, self.body_mass, self.body_force, m.gravity, self.force_factor,
                          self.body_force_total, self.body_accel])
+
+    def _rates_kernel(self, shifting: bool, time_step: bool):
+        """The rates pass with the shifting's sums (the step's last evaluation, where the scene has
+        shifting) and with the time step's limit, or without them (kernels/rates.py). The factory
+        keeps each specialisation, and Warp compiles it at its first launch, so a scene builds
+        only those its integrator runs."""
+        return rates.continuity_momentum_kernel(self.model.smoothing, shifting=shifting, time_step=time_step,
+                                                **self._rate_terms)
 
     def _launch_sliced(self, kernel, inputs, slot: bool = False) -> None:
         """One launch per slice of the fluid, by the thread team; a kernel with `slot` also gets
