@@ -55,7 +55,100 @@ def near_box(faces: BodyFaces, k: int, p: wp.vec2, margin: float) -> bool:
 
 
 @functools.cache
-def body_ghost_kernel(hydrostatic: bool):
+def water_coverage_kernel(smoothing):
+    """For body_contact = "touch": the water's kernel coverage at the centre of each wall bin of a
+    mirror body, sum over fluid b of V_b W(x_bin - x_b) over the water in front of the face, and
+    over its images behind the static walls (a symmetry plane through the body continues the
+    water); `coverage` zeroed before. Where the water touches a face it is about 1/2 (half a kernel
+    full); where it has not reached the face yet it falls off with the gap (update_contact)."""
+    w2 = smoothing.w2
+
+    @wp.func
+    def cover_faces(faces: BodyFaces, k: int, origin: wp.vec2, x: wp.vec2, volume: float, h: float, radius: float,
+                    coverage: wp.array(dtype=float)):
+        bw = faces.bin_width
+        start = faces.first_face[k]
+        for f in range(start, start + faces.face_count[k]):
+            rel = x - (origin + faces.p0[f])
+            d = wp.dot(rel, faces.normal[f])
+            if d > 0.0 and d < radius:
+                s = wp.dot(rel, faces.tangent[f])
+                lo = wp.max(int(wp.floor((s - radius) / bw)), 0)
+                hi = wp.min(int(wp.floor((s + radius) / bw)), faces.bin_count[f] - 1)
+                for i in range(lo, hi + 1):
+                    ds = s - (float(i) + 0.5) * bw
+                    r2 = d * d + ds * ds
+                    if r2 < radius * radius:
+                        wp.atomic_add(coverage, faces.bin_first[f] + i, volume * w2(r2, h))
+
+    @wp.kernel(module="unique")
+    def water_coverage_at_faces(
+        nb: NeighbourSet,
+        faces: BodyFaces,
+        boundary_kind: wp.array(dtype=int),
+        body_pos: wp.array(dtype=wp.vec2),
+        plane_point: wp.array(dtype=wp.vec2),
+        plane_normal: wp.array(dtype=wp.vec2),
+        h: float,
+        radius: float,
+        coverage: wp.array(dtype=float),
+    ):
+        a = wp.tid()
+        xa = planar(nb.x[a])
+        volume = nb.m[a] / nb.rho[a]
+        for k in range(faces.first_face.shape[0]):
+            if boundary_kind[k] != 0:
+                continue
+            origin = body_pos[k]
+            if not near_box(faces, k, xa - origin, 2.0 * radius):
+                continue
+            if near_box(faces, k, xa - origin, radius):
+                cover_faces(faces, k, origin, xa, volume, h, radius, coverage)
+            for w in range(plane_point.shape[0]):
+                dw = wp.dot(xa - plane_point[w], plane_normal[w])
+                if dw < radius:
+                    image = xa - 2.0 * dw * plane_normal[w]
+                    if near_box(faces, k, image - origin, radius):
+                        cover_faces(faces, k, origin, image, volume, h, radius, coverage)
+
+    return water_coverage_at_faces
+
+
+@wp.kernel
+def update_contact(coverage: wp.array(dtype=float), dry: float, wet: float, release: float,
+                   weight: wp.array(dtype=float)):
+    """Each wall bin's contact weight from its coverage (water_coverage_kernel): it ramps from
+    no wall at `dry` (air between) to the full wall at `wet` as the water arrives, and keeps the
+    highest weight it has reached until the coverage falls below `release` (the water leaves the
+    face), so that a wetted face, whose coverage stands a little under a lattice's 1/2 where the
+    water's density and spacing at the wall are not the lattice's, keeps its wall. Continuous in
+    time while the water stays: a step in the ghosts' mass is a pressure pulse."""
+    b = wp.tid()
+    c = coverage[b]
+    if c < release:
+        weight[b] = 0.0
+    else:
+        weight[b] = wp.max(weight[b], wp.clamp((c - dry) / (wet - dry), 0.0, 1.0))
+
+
+@wp.func
+def contact_weight(faces: BodyFaces, weight: wp.array(dtype=float), f: int, s: float) -> float:
+    """The wall bins' contact weight (update_contact) at distance s along face f, interpolated
+    between the bin centres."""
+    u = s / faces.bin_width - 0.5
+    last = faces.bin_count[f] - 1
+    i0 = wp.clamp(int(wp.floor(u)), 0, last)
+    i1 = wp.min(i0 + 1, last)
+    t = wp.clamp(u - float(i0), 0.0, 1.0)
+    return (1.0 - t) * weight[faces.bin_first[f] + i0] + t * weight[faces.bin_first[f] + i1]
+
+
+@functools.cache
+def body_ghost_kernel(hydrostatic: bool, touch: bool = False):
+    """`touch` (numerics.body_contact = "touch"): a ghost only where the water touches the face,
+    its mass scaled by contact_weight at its parent's foot on the face (the water coverage of this
+    build, water_coverage_kernel); otherwise (the paper's "reach") every fluid particle within the support radius
+    of a face has one."""
     ghost_state = ghost_state_func(hydrostatic)
 
     @wp.kernel(module="unique")
@@ -71,6 +164,7 @@ def body_ghost_kernel(hydrostatic: bool):
         first_slot: int,
         counter: wp.array(dtype=int),
         capacity: int,
+        contact: wp.array(dtype=float),
     ):
         a = wp.tid()
         xa = planar(nb.x[a])
@@ -106,11 +200,14 @@ def body_ghost_kernel(hydrostatic: bool):
                         for j2 in range(start, start + faces.face_count[k]):
                             if wp.dot(xg - (origin + faces.p0[j2]), faces.normal[j2]) >= 0.0:
                                 own = 0
-                        if own == 1:
+                        m_g = nb.m[a]
+                        if wp.static(touch):
+                            m_g = m_g * contact_weight(faces, contact, f, s)
+                        if own == 1 and m_g > 0.0:
                             phase = nb.phase[a]
                             state = wp.static(ghost_state)(phase_eos[phase], gravity, xa, xg, nb.rho[a], nb.p[a])
                             vg = reflect_velocity(nb.v[a], body_vel[k], n)
-                            emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], nb.m[a], k, f,
+                            emit_ghost(nb, counter, first_slot, capacity, xg, vg, state[0], state[1], m_g, k, f,
                                        phase)
 
     return mirror_fluid_about_bodies

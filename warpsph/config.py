@@ -122,6 +122,10 @@ class NumericsSpec:
     reinit_every: int = spec(20, lo=0, doc="steps between MLS density re-initialisations (0: off); with air, steps of the "
                                            "water's own sound speed (warpsph/phases.py: the air's shorter step "
                                            "re-initialises at the same interval in time)")
+    body_contact: str = spec("reach", choices=("reach", "touch"),
+                             doc="mirror bodies: reach (the paper: every fluid particle within the support radius of "
+                                 "a face has a ghost) or touch (ghosts only where the water touches the face; not "
+                                 "better on the slam as a whole, README: Where the water touches the body)")
     ghost_pressure: str = spec("hydrostatic", choices=("hydrostatic", "mirror"),
                                doc="ghost pressure: hydrostatic correction (default) or the paper's copy")
     verlet_euler_every: int = spec(40, lo=1, doc="Verlet: an Euler step every N steps")

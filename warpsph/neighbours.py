@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from .bodies import BodyState
+from .bodies import BodyState, face_bins
 from .kernels import bodies as body_kernels
 from .kernels import boundary, cells, gather, ghosts
 from .kernels.eos import BOUNDARY, WATER, phase_table
@@ -27,6 +27,16 @@ from .kernels.neighbours import OWNER_FLUID, NeighbourSet
 from .launches import LaunchCache, host_filler, host_reader, inclusive_scan, run_slices, slices
 
 GHOST_GROWTH = 1.5
+# numerics.body_contact = "touch" (kernels/bodies.py, update_contact): the water's kernel coverage
+# of a mirror body's wall bin is 1/2 where a lattice touches the face, 0.41 with a gap of 0.2 dx and
+# 0.29 with 0.5 dx; a wetted face stands at 0.43-0.46. A bin's ghosts have no mass up to CONTACT_DRY
+# (a gap of 0.35 dx and more: air between) and their full mass from CONTACT_WET (a gap of about
+# 0.1 dx), and keep the most they had until the coverage falls under CONTACT_RELEASE (the water
+# leaves the face). tools/contact_study.py measures them (docs/report.md, "Where the water touches
+# the body").
+CONTACT_DRY = 0.35
+CONTACT_WET = 0.45
+CONTACT_RELEASE = 0.2
 
 
 @dataclass
@@ -90,7 +100,17 @@ class NeighbourPipeline:
         hydrostatic = model.scene.numerics.ghost_pressure == "hydrostatic"
         self.wall_ghost_kernel = ghosts.wall_ghost_kernel(hydrostatic, no_slip=model.scene.tank.ghost_velocity == "no_slip")
         geom, dev = model.bodies, model.device
-        self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic) if geom is not None and geom.has_mirror else None
+        self.body_ghost_kernel = self.coverage_kernel = None
+        if geom is not None and geom.has_mirror:
+            touch = model.scene.numerics.body_contact == "touch"
+            self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic, touch)
+            # contact "touch": the water's coverage of each wall bin, measured every build, and
+            # each bin's contact weight (carried from build to build, and in checkpoints)
+            bins = face_bins(geom, model.dx)[2] if touch else 0
+            self.water_coverage = wp.zeros(bins, dtype=float, device=dev)
+            self.contact_weight = wp.zeros(bins, dtype=float, device=dev)
+            self._clear_water_coverage = host_filler(self.water_coverage)
+            self.coverage_kernel = body_kernels.water_coverage_kernel(model.smoothing) if touch else None
         self.boundary = model.boundary_particles
         self.n_boundary = len(self.boundary) if self.boundary is not None else 0
         if geom is not None:
@@ -162,6 +182,12 @@ class NeighbourPipeline:
             self._grid_current = True
         return self._nb
 
+    def carried_arrays(self) -> dict:
+        """What the pipeline carries from one build to the next, which a checkpoint must keep:
+        the wall bins' contact weights (body_contact = "touch")."""
+        weight = getattr(self, "contact_weight", None)
+        return {"contact_weight": weight} if weight is not None and weight.shape[0] else {}
+
     @property
     def masses(self) -> wp.array:
         """The particles' masses, the fluid's at [0, n_fluid) (needs no grid)."""
@@ -228,11 +254,18 @@ class NeighbourPipeline:
 
     def _mirror_bodies(self, body: BodyState) -> int:
         m = self.model
+        if self.coverage_kernel is not None:
+            self._clear_water_coverage(0.0)
+            self.launch(self.coverage_kernel, self.n_fluid,
+                        [self._nb, self.body_faces, self.boundary_kind, body.pos, self.walls.point, self.walls.normal,
+                         m.h, m.radius, self.water_coverage])
+            self.launch(body_kernels.update_contact, self.water_coverage.shape[0],
+                        [self.water_coverage, CONTACT_DRY, CONTACT_WET, CONTACT_RELEASE, self.contact_weight])
         self._clear_ghost_counter(0)
         first = self.n_fluid + self.n_boundary
         self.launch(self.body_ghost_kernel, self.n_fluid,
                     [self._nb, self.body_faces, self.boundary_kind, body.pos, body.vel, m.radius, self.phase_eos, m.gravity,
-                     first, self.ghost_counter, self.ghost_capacity - self.n_boundary])
+                     first, self.ghost_counter, self.ghost_capacity - self.n_boundary, self.contact_weight])
         return int(self._read_ghost_counter()[0])
 
     def _mirror_walls(self, n_body: int) -> int:

@@ -108,6 +108,12 @@ class Simulation:
 CHECKPOINT_ARRAYS = ("x", "v", "rho", "v_prev", "rho_prev")
 
 
+def _carried_arrays(sim: Simulation) -> dict:
+    """What a step carries over from the last beside the state: the integrator's rates (pec) and
+    the neighbour pipeline's contact weights (body_contact = "touch")."""
+    return {**sim.integrator.rate_arrays(), **sim.solver.neighbours.carried_arrays()}
+
+
 def checkpoint_contents(sim: Simulation, extra: dict, prefix: str = "") -> dict:
     """Everything needed to continue exactly: particle arrays, body state, clock, step count,
     dt history, integrator bookkeeping, counters; copied out of the simulation now, so that
@@ -124,7 +130,7 @@ def checkpoint_contents(sim: Simulation, extra: dict, prefix: str = "") -> dict:
         arrays["body_accel"] = sim.solver.body_accel.numpy().copy()
     for name in REFLECTION_COUNTERS:
         arrays[name] = getattr(sim.solver, name).numpy().copy()
-    for name, arr in sim.integrator.rate_arrays().items():
+    for name, arr in _carried_arrays(sim).items():
         arrays[name] = arr.numpy().copy()
     attrs = dict(time=st.time, step=st.step, dt_prev=st.dt_prev, history=json.dumps(st.history),
                  evaluations=sim.evaluations, extra=json.dumps(extra))
@@ -168,7 +174,7 @@ def load_checkpoint(sim: Simulation, path, prefix: str = "") -> dict:
         for name in REFLECTION_COUNTERS:
             if name in f:  # body_reflections is absent in checkpoints written before the body safeguard
                 getattr(sim.solver, name).assign(f[name][()])
-        for name, arr in sim.integrator.rate_arrays().items():
+        for name, arr in _carried_arrays(sim).items():
             if name not in f:  # e.g. rate_dt_min, which pec checkpoints carry since the time step is taken with the rates
                 raise CheckpointError(f"{path} has no {name!r}: it was written by an older warpsph, which this one "
                                       f"cannot continue exactly; start the run again")

@@ -48,6 +48,10 @@ def _series(path):
     # pec carries the last evaluation's rates from step to step: the checkpoint must too
     ("wedge15", ["numerics.resolution=30", "parameters.after_impact=0.02", "run.checkpoint_every=10",
                  "numerics.integrator=pec"]),
+    # body_contact "touch": the wall bins' contact weights carry from build to build
+    # (the cut 13 ms after impact, the checkpoint a frame before it)
+    ("wedge15", ["numerics.resolution=40", "parameters.gap=0.005", "parameters.after_impact=0.02",
+                 "run.checkpoint_every=1", "numerics.body_contact=touch"]),
     # two levels: each level's state, the refined box and the buffers' rates carry over
     # (the fine level steps twice per sample: the cut at 0.7 of the samples' steps comes at 0.35 of the run)
     ("wedge15", ["numerics.resolution=30", "parameters.after_impact=0.02", "run.checkpoint_every=4",

@@ -24,7 +24,8 @@ def _nvrtc_archs() -> set:
 # between them every kernel of the package: bodies and their ghosts, shifting and the fused rates
 # pass, probes and the body monitor (wedge15); laminar viscosity over a no-slip floor and the front
 # probe (dambreak_square); boundary particles and a second body (catamaran); the paper's
-# predictor-corrector, pressure probes and wave gauges (dambreak); Verlet (tank); air (catamaran_air)
+# predictor-corrector, pressure probes and wave gauges (dambreak); Verlet (tank); air (catamaran_air);
+# body_contact "touch" (wedge15_cv)
 CASES = {
     "wedge15": ["numerics.resolution=30", "numerics.shifting=6"],
     "dambreak_square": ["numerics.resolution=10/a"],
@@ -33,6 +34,8 @@ CASES = {
     "tank": ["numerics.resolution=10", "numerics.integrator=verlet"],
     # air: the multiphase rates and MLS passes, beside boundary particles (its MLS every 5 x 3 steps)
     "catamaran_air": ["numerics.resolution=30", "numerics.reinit_every=5"],
+    # ghosts only where the water touches the body: its coverage and contact kernels
+    "wedge15_cv": ["numerics.resolution=30", "numerics.body_contact=touch"],
 }
 
 
