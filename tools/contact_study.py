@@ -11,6 +11,7 @@ like with like. Body reflections (particles put back out of the body) beside eac
     python tools/contact_study.py                          # wedge15_cv 50/100/150, wedge15 100/150, wedge15_refined 100
     python tools/contact_study.py --scene wedge15_cv --resolution 100 --contact touch
     python tools/contact_study.py --contact touch --wet 0.42     # another full-wall coverage
+    python tools/contact_study.py --scene wedge15 --set numerics.delta=0.1
 """
 from __future__ import annotations
 
@@ -48,6 +49,7 @@ def main(argv=None) -> int:
     ap.add_argument("--contact", action="append", choices=["reach", "touch"], help="default: both")
     ap.add_argument("--dry", type=float, default=neighbours.CONTACT_DRY, help="touch: the coverage of no wall")
     ap.add_argument("--wet", type=float, default=neighbours.CONTACT_WET, help="touch: the coverage of the full wall")
+    ap.add_argument("--set", action="append", default=[], help="a scene override for every run")
     ap.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "warpsph-contact")
     args = ap.parse_args(argv)
     # read by the neighbour pipeline at every build (this process only)
@@ -58,19 +60,19 @@ def main(argv=None) -> int:
         for res in args.resolution or DEFAULT_RUNS[name]:
             for contact in args.contact or ["reach", "touch"]:
                 sets = [*SLAM_ONLY[base.bodies[0].motion], f"numerics.resolution={res}",
-                        f"numerics.body_contact={contact}"]
+                        f"numerics.body_contact={contact}", *args.set]
                 out = args.work / f"{name}_{contact}_{res:g}"
                 result = run(load_scene_file(scene_path(name), sets), out, progress=False, overwrite=True, usd=False)
                 metrics, _rows = validate_run(name, out, plots=False)
                 row = {"scene": name, "contact": contact,
                        "dry_wet": f"{args.dry:g} / {args.wet:g}" if contact == "touch" else "",
-                       "resolution": f"{res:g}",
+                       "sets": " ".join(args.set), "resolution": f"{res:g}",
                        "particles": result.particle_count, "steps": result.steps,
                        "wall_s": round(result.wall_time_s, 1), "particle_steps_per_s": round(result.particle_steps_per_s),
                        **contact_scores(metrics), "body_reflections": result.body_reflections, "cpu": cpu_model()}
                 print(row, flush=True)
                 rows.append(row)
-    update_study(rows, RESULTS / "body_contact", ("scene", "contact", "dry_wet", "resolution"),
+    update_study(rows, RESULTS / "body_contact", ("scene", "contact", "dry_wet", "sets", "resolution"),
                  "Where the water touches the body: numerics.body_contact reach and touch (tools/contact_study.py)")
     return 0
 
