@@ -105,12 +105,14 @@ class NeighbourPipeline:
             touch = model.scene.numerics.body_contact == "touch"
             self.body_ghost_kernel = body_kernels.body_ghost_kernel(hydrostatic, touch)
             # contact "touch": the water's coverage of each wall bin, measured every build, and
-            # each bin's contact weight (carried from build to build, and in checkpoints)
+            # each bin's contact weight (carried from build to build, and in checkpoints); "reach"
+            # passes the ghost kernel an empty one it does not read
             bins = face_bins(geom, model.dx)[2] if touch else 0
-            self.water_coverage = wp.zeros(bins, dtype=float, device=dev)
             self.contact_weight = wp.zeros(bins, dtype=float, device=dev)
-            self._clear_water_coverage = host_filler(self.water_coverage)
-            self.coverage_kernel = body_kernels.water_coverage_kernel(model.smoothing) if touch else None
+            if touch:
+                self.water_coverage = wp.zeros(bins, dtype=float, device=dev)
+                self._clear_water_coverage = host_filler(self.water_coverage)
+                self.coverage_kernel = body_kernels.water_coverage_kernel(model.smoothing)
         self.boundary = model.boundary_particles
         self.n_boundary = len(self.boundary) if self.boundary is not None else 0
         if geom is not None:
@@ -185,8 +187,7 @@ class NeighbourPipeline:
     def carried_arrays(self) -> dict:
         """What the pipeline carries from one build to the next, which a checkpoint must keep:
         the wall bins' contact weights (body_contact = "touch")."""
-        weight = getattr(self, "contact_weight", None)
-        return {"contact_weight": weight} if weight is not None and weight.shape[0] else {}
+        return {"contact_weight": self.contact_weight} if self.coverage_kernel is not None else {}
 
     @property
     def masses(self) -> wp.array:
