@@ -10,6 +10,7 @@ in two dimensions using SPH" (the paper in shared/seed), as corrected in DESIGN.
                   the volume form and the contact state between the phases
     ghosts.py     ghost (mirror) particles for free-slip walls (paper section 2.6)
     mls.py        MLS density re-initialisation (eq. 14), Shepard fallback
+    diffusion.py  renormalised density gradients for delta-SPH's renormalised form (optional)
     shifting.py   particle shifting down the concentration gradient (optional, not in the paper)
     integrate.py  time-integration updates (predictor-corrector, Verlet)
     probes.py     pressure probes, wave gauges, surge front

@@ -11,9 +11,21 @@ correction of Fourtakas et al. 2019), added to eq. 8 when numerics.delta > 0:
     drho_a/dt += 2 delta h c0 sum_b V_b psi_ab (r_ab . grad_a W_ab) / (r_ab^2 + eps h^2)
     psi_ab     = (rho_a - rho_b) - rho0 (g . r_ab) / c0^2
 
-The term is a Brookshaw Laplacian of the density minus its hydrostatic part, so a still tank is
-left alone while the layered, high-frequency pressure noise that an impact leaves next to a wall
-(a compressed first layer over a second layer in tension) is smoothed. It is not in the paper.
+or, with numerics.delta_form = "renormalised" (`renormalised`: Antuono et al. 2010), over the
+fluid's pairs only, with the renormalised density gradients of kernels/diffusion.py
+(`density_gradient`, in cell order; a placeholder otherwise):
+
+    psi_ab     = (rho_a - rho_b) - 1/2 (<grad rho>^L_a + <grad rho>^L_b) . r_ab
+
+The diffusion term is a Brookshaw Laplacian of the density less its hydrostatic (or linear) part,
+so a still tank is left alone while the layered, high-frequency pressure noise that an impact
+leaves next to a wall (a compressed first layer over a second layer in tension) is smoothed. It is
+not in the paper.
+
+Between the water and a mirror body's ghosts eq. 12 takes `alpha_body` (numerics.alpha_body_factor
+times alpha; DualSPHysics' ViscoBoundFactor): its mu_ab grows as 1/r as a particle nears its own
+image, so it brakes water that strikes the face where the mirror pressure's repulsion, with
+grad W -> 0 as r -> 0, fades (docs/report.md, "The contact line").
 
 With a second phase (air, warpsph/phases.py; `multiphase`), both equations take the volume form
 of Colagrossi & Landrini (2003, J. Comput. Phys. 191: 448-475), which stays sharp at the water-air density
@@ -112,7 +124,8 @@ def contact_weights(phase_a: int, phase_b: int):
 
 @functools.cache
 def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, diffusion: bool = False,
-                               shifting: bool = False, time_step: bool = True, multiphase: bool = False):
+                               shifting: bool = False, time_step: bool = True, multiphase: bool = False,
+                               renormalised: bool = False):
     grad_factor, w2_grad_factor = smoothing.grad_factor_tabulated, smoothing.w2_grad_factor_tabulated
 
     @wp.kernel(module="unique")
@@ -136,6 +149,8 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         shift_sums: ShiftingSums,
         inv_w_dx: float,
         exp_table: wp.array(dtype=float),
+        density_gradient: wp.array(dtype=wp.vec2),
+        alpha_body: float,
         slot: int,
         first: int,
     ):
@@ -155,6 +170,9 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
         drho = float(0.0)
         diffusion_sum = float(0.0)
         hydrostatic_drho = eos.rho0 / (eos.c0 * eos.c0)
+        grad_rho_a = wp.vec2(0.0, 0.0)
+        if wp.static(renormalised):
+            grad_rho_a = density_gradient[a]
         acc = wp.vec2(0.0, 0.0)
         signal = c_a  # the largest c + |mu_ab| this particle's pairs reach (the time step's limit)
         volume_a = m_a / rho_a
@@ -202,7 +220,12 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                             drho += m_b * u_grad_w
                         diffusion_ab = float(0.0)
                         if wp.static(diffusion):
-                            psi = (rho_a - rho_b) - hydrostatic_drho * wp.dot(gravity, r_ab)
+                            psi = float(0.0)
+                            if wp.static(renormalised):
+                                if ghosts == 0:  # the fluid's pairs only (kernels/diffusion.py)
+                                    psi = (rho_a - rho_b) - 0.5 * wp.dot(grad_rho_a + density_gradient[b], r_ab)
+                            else:
+                                psi = (rho_a - rho_b) - hydrostatic_drho * wp.dot(gravity, r_ab)
                             diffusion_ab = psi * (r2 * grad_factor_ab) / (r2 + eps_h2)  # r_ab . grad W
                             diffusion_sum += (m_b / rho_b) * diffusion_ab
                         mu = h * ur / (r2 + eps_h2)
@@ -224,7 +247,12 @@ def continuity_momentum_kernel(smoothing, viscosity: bool, body_coupling: bool, 
                                 # particles): the pairs that contact_weights leaves as they are
                                 mu_in = wp.where(own_a == own_b, mu_in, 0.0)
                             c_ab = 0.5 * (c_a + state_b.c)
-                            coef += (-alpha * c_ab * mu_in + beta * mu_in * mu_in) / (0.5 * (rho_a + rho_b))
+                            alpha_ab = alpha
+                            if wp.static(body_coupling):
+                                if ghosts == 1:
+                                    if cs.owner[b] >= 0:
+                                        alpha_ab = alpha_body
+                            coef += (-alpha_ab * c_ab * mu_in + beta * mu_in * mu_in) / (0.5 * (rho_a + rho_b))
                         force_factor = coef * grad_factor_ab  # the force per unit mass of each side over r_ab
                         acc -= (m_b * force_factor) * r_ab
                         if wp.static(shifting):

@@ -8,7 +8,8 @@ Cp against Wagner, F/(rho V^3 t) against the MLM and the pressure integral's for
 exchanged momentum's; the free drop's peak deceleration, its time and P1 / P2 / P3 against the MLM
 like with like. Body reflections (particles put back out of the body) beside each.
 
-    python tools/contact_study.py                          # wedge15_cv 50/100/150, wedge15 100/150, wedge15_refined 100
+    python tools/contact_study.py                          # wedge15_cv 50/100/150, wedge15 100/150, wedge15_refined 100,
+                                                           # wedge25_cv and wedge25 100/150
     python tools/contact_study.py --scene wedge15_cv --resolution 100 --contact touch
     python tools/contact_study.py --contact touch --wet 0.42     # another full-wall coverage
     python tools/contact_study.py --scene wedge15 --set numerics.delta=0.1
@@ -30,7 +31,8 @@ from warpsph.scenes import scene_path
 from warpsph.validate import validate_run
 
 RESULTS = Path(__file__).parent / "results"
-DEFAULT_RUNS = {"wedge15_cv": (50.0, 100.0, 150.0), "wedge15": (100.0, 150.0), "wedge15_refined": (100.0,)}
+DEFAULT_RUNS = {"wedge15_cv": (50.0, 100.0, 150.0), "wedge15": (100.0, 150.0), "wedge15_refined": (100.0,),
+                "wedge25_cv": (100.0, 150.0), "wedge25": (100.0, 150.0)}
 
 
 def contact_scores(metrics: dict) -> dict:

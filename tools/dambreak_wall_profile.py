@@ -47,6 +47,10 @@ VARIANTS = {
     "alpha_0.1": ["numerics.alpha=0.1"],
     "no_reinit": ["numerics.reinit_every=0"],
     "delta_0.1": ["numerics.delta=0.1"],
+    # the delta-SPH of Marrone et al. (2011): renormalised gradients, no MLS re-initialisation
+    "delta_0.1_renormalised": ["numerics.delta=0.1", "numerics.delta_form=renormalised"],
+    "delta_0.1_renormalised_no_reinit": ["numerics.delta=0.1", "numerics.delta_form=renormalised",
+                                         "numerics.reinit_every=0"],
     "wendland_h2": ["numerics.smoothing=wendland", "numerics.h_over_dx=2.0"],
     "c0_40": ["fluid.sound_speed=40*sqrt(g*H)"],
     "verlet": ["numerics.integrator=verlet"],

@@ -10,8 +10,12 @@ USD, no plots; a run whose run.h5 exists with status "completed" is not run agai
 (RUNS) change one thing each against r150_c120 (150 /m, c0 = 120 m/s, the scene's defaults):
 the sound speed (acoustic or not), a part-in-a-million change of rho0 (round-off: how much a
 spike moves by chance), delta-SPH, particle shifting, no MLS re-initialisation, h/dx, the
-artificial viscosity, the body boundary, MLS every 5 steps; the resolution (100, 250 /m); and
-delta-SPH in place of the MLS re-initialisation at 100, 150 and 250 /m.
+artificial viscosity, the body boundary, MLS every 5 steps; the resolution (100, 250 /m);
+delta-SPH in place of the MLS re-initialisation at 100, 150 and 250 /m; and the two remedies at
+the contact line (docs/report.md, "The contact line"): delta-SPH's renormalised form with and
+without MLS, and the artificial viscosity at the body (numerics.alpha_body_factor) with the
+paper's ghosts and with body_contact = "touch". A run analysed replaces its row of the table; the
+rows of runs not analysed in this invocation stay as they were measured.
 
 Per run (tools/results/wedge_spikes.csv, and .md with the CPU and a legend of the columns):
 
@@ -50,7 +54,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from tables import cpu_model, markdown_table, write_table  # noqa: E402
+from tables import cpu_model, markdown_table, read_table, update_table  # noqa: E402
 
 from warpsph.io.hdf5 import read_probes  # noqa: E402
 from warpsph.theory.wedge import _added_mass_free_drop, mlm_sensor_pressure, mlm_wedge, wagner_wetting_factor  # noqa: E402
@@ -83,6 +87,27 @@ RUNS = [
     ("r100_delta01_noreinit", 100, ["numerics.delta=0.1", "numerics.reinit_every=0"]),
     ("r150_delta01_noreinit", 150, ["numerics.delta=0.1", "numerics.reinit_every=0"]),
     ("r250_delta01_noreinit", 250, ["numerics.delta=0.1", "numerics.reinit_every=0"]),
+    # delta-SPH with the renormalised density gradients (numerics.delta_form, kernels/diffusion.py)
+    ("r100_rdelta01", 100, ["numerics.delta=0.1", "numerics.delta_form=renormalised"]),
+    ("r150_rdelta01", 150, ["numerics.delta=0.1", "numerics.delta_form=renormalised"]),
+    ("r250_rdelta01", 250, ["numerics.delta=0.1", "numerics.delta_form=renormalised"]),
+    ("r100_rdelta01_noreinit", 100, ["numerics.delta=0.1", "numerics.delta_form=renormalised", "numerics.reinit_every=0"]),
+    ("r150_rdelta01_noreinit", 150, ["numerics.delta=0.1", "numerics.delta_form=renormalised", "numerics.reinit_every=0"]),
+    ("r250_rdelta01_noreinit", 250, ["numerics.delta=0.1", "numerics.delta_form=renormalised", "numerics.reinit_every=0"]),
+    ("r150_rdelta03", 150, ["numerics.delta=0.3", "numerics.delta_form=renormalised"]),
+    ("r150_rdelta03_noreinit", 150, ["numerics.delta=0.3", "numerics.delta_form=renormalised", "numerics.reinit_every=0"]),
+    # the artificial viscosity between the water and the body's ghosts only (numerics.alpha_body_factor)
+    ("r150_abody3", 150, ["numerics.alpha_body_factor=3"]),
+    ("r150_abody10", 150, ["numerics.alpha_body_factor=10"]),
+    ("r150_abody5", 150, ["numerics.alpha_body_factor=5"]),
+    ("r100_abody10", 100, ["numerics.alpha_body_factor=10"]),
+    ("r250_abody10", 250, ["numerics.alpha_body_factor=10"]),
+    ("r100_touch_abody10", 100, ["numerics.body_contact=touch", "numerics.alpha_body_factor=10"]),
+    ("r150_touch_abody10", 150, ["numerics.body_contact=touch", "numerics.alpha_body_factor=10"]),
+    ("r250_touch_abody10", 250, ["numerics.body_contact=touch", "numerics.alpha_body_factor=10"]),
+    ("r150_touch_abody3", 150, ["numerics.body_contact=touch", "numerics.alpha_body_factor=3"]),
+    ("r150_touch_abody5", 150, ["numerics.body_contact=touch", "numerics.alpha_body_factor=5"]),
+    ("r150_touch", 150, ["numerics.body_contact=touch"]),
 ]
 WINDOWS = (0.0, 1.0e-4, 5.0e-4)  # s; 0: raw
 WET_LEVEL = 2.0e3  # Pa: a wall bin counts as wetted above this (0.5 ms average)
@@ -146,9 +171,13 @@ def _reinit_phase(a: np.ndarray, every: int, mask: np.ndarray) -> int | None:
 
 
 def _nearest_particle(run_dir: Path, t_target: float, point: np.ndarray, face_p0: np.ndarray,
-                      face_t: np.ndarray, face_n: np.ndarray, dx: float) -> dict:
+                      face_t: np.ndarray, face_n: np.ndarray, dx: float, body_t: np.ndarray,
+                      body_v: np.ndarray) -> dict:
     """From the particle frame nearest t_target: the particle nearest `point` (a face point in
-    the world frame at the frame's time, built from the body position stored with the frame)."""
+    the world frame at the frame's time, built from the body position stored with the frame), and
+    the contact line there: the particles within 1 dx of the face and 3 dx of `point` along it,
+    their fastest normal velocity towards the face relative to the body (`body_v` at `body_t`)
+    and the span of their pressures."""
     files = sorted(glob.glob(str(run_dir / "frames" / "*.h5")))
     if not files:
         return {}
@@ -158,8 +187,9 @@ def _nearest_particle(run_dir: Path, t_target: float, point: np.ndarray, face_p0
             times.append(float(f.attrs["time"]))
     k = int(np.argmin(np.abs(np.array(times) - t_target)))
     with h5py.File(files[k], "r") as f:
-        x, p = f["position"][()], f["pressure"][()]
+        x, p, v = f["position"][()], f["pressure"][()], f["velocity"][()]
         bp = f["body_position"][()][0]
+    bv = np.array([np.interp(times[k], body_t, body_v[:, c]) for c in range(2)])
     pt = bp + point
     d = np.linalg.norm(x - pt, axis=1)
     j = int(np.argmin(d))
@@ -169,10 +199,17 @@ def _nearest_particle(run_dir: Path, t_target: float, point: np.ndarray, face_p0
     # a sheet running up the face ahead of P3: particles within 1.5 dx of the face, further along it
     rel = x - (bp + face_p0)
     on_face = (rel @ face_n < 1.5 * dx) & (rel @ face_n > -0.5 * dx)
-    ahead = int(np.sum(on_face & (rel @ face_t > np.dot(point - face_p0, face_t) + 0.5 * dx)))
-    return {"frame_dt_ms": round(1e3 * (times[k] - t_target), 2), "particle_p_kPa": round(float(p[j]) / 1e3, 1),
-            "particle_wall_dist_dx": round(normal_dist / dx, 2), "particle_s_m": round(along, 4),
-            "particle_neighbours_2dx": neighbours, "particles_on_face_ahead": ahead}
+    s_point = np.dot(point - face_p0, face_t)
+    ahead = int(np.sum(on_face & (rel @ face_t > s_point + 0.5 * dx)))
+    contact = (rel @ face_n < 1.0 * dx) & (rel @ face_n > -0.5 * dx) & (np.abs(rel @ face_t - s_point) < 3.0 * dx)
+    out = {"frame_dt_ms": round(1e3 * (times[k] - t_target), 2), "particle_p_kPa": round(float(p[j]) / 1e3, 1),
+           "particle_wall_dist_dx": round(normal_dist / dx, 2), "particle_s_m": round(along, 4),
+           "particle_neighbours_2dx": neighbours, "particles_on_face_ahead": ahead,
+           "contact_particles": int(contact.sum())}
+    if contact.any():
+        out["contact_vn_min_mps"] = round(float(np.min((v[contact] - bv) @ face_n)), 2)
+        out["contact_p_span_kPa"] = f"{p[contact].min() / 1e3:.0f} to {p[contact].max() / 1e3:.0f}"
+    return out
 
 
 def analyse(run_dir: Path) -> dict:
@@ -213,6 +250,8 @@ def analyse(run_dir: Path) -> dict:
             row[f"{name}_{tag}_ms"] = round(1e3 * taup[i], 2)
             row[f"{name}_mlm_{tag}_kPa"] = round(pm / 1e3, 1)
             row[f"{name}_mlm_{tag}_ms"] = round(1e3 * taup[j], 2)
+            if w > 0:
+                row[f"{name}_err_{tag}"] = round(pk / pm - 1.0, 3)  # against the MLM, like with like
         _, i01 = _peak(tp, series, 1e-4)
         zeta_w = dist * cosb / k_w  # Wagner's root reaches the sensor at this apex depth
         row[f"{name}_zetaW_over_zeta"] = round(zeta_w / float(np.interp(tp[i01], t, zeta)), 3)
@@ -275,7 +314,7 @@ def analyse(run_dir: Path) -> dict:
     length = float(np.linalg.norm(e))
     e = e / length
     n = np.array([e[1], -e[0]])  # outward normal of a counter-clockwise face: the water side
-    row.update(_nearest_particle(run_dir, tp[i], verts[0] + 0.22 * e, verts[0], e, n, dx))
+    row.update(_nearest_particle(run_dir, tp[i], verts[0] + 0.22 * e, verts[0], e, n, dx, t, body["velocity"]))
 
     # deceleration
     a5 = moving_average(t, accel, ACCEL_FILTER_S)
@@ -362,7 +401,8 @@ DIAG_GROUPS = {
     "The P3 spike": [
         "run", "P3_fwhm_ms", "P3_peak_steps_since_reinit", "P3_rise_in_cycle_kPa", "P3_drop_at_next_reinit_kPa",
         "P3_shepard_at_peak_kPa", "P3_shepard_max_kPa", "P3_bins_at_peak_kPa", "particle_p_kPa",
-        "particle_wall_dist_dx", "particle_neighbours_2dx", "particles_on_face_ahead", "frame_dt_ms"],
+        "particle_wall_dist_dx", "particle_neighbours_2dx", "particles_on_face_ahead", "contact_particles",
+        "contact_vn_min_mps", "contact_p_span_kPa", "frame_dt_ms"],
     "The MLS sawtooth and the ringing": [
         "run", "reinit_period_ms", "accel_saw_after_reinit", "accel_saw_before_reinit", "accel_saw_drop_over_mean",
         "P1_saw_drop_over_mean", "P2_saw_drop_over_mean", "P3_saw_drop_over_mean", "accel_ring_hz", "reinit_hz",
@@ -377,7 +417,8 @@ LEGEND = """Columns (times in ms after impact, pressures in kPa; MLM: the modifi
 the same filter, on the probe times):
 
 * `Pn_raw`, `Pn_f01`, `Pn_f05`: the sensor's peak raw, through a 0.1 ms and a 0.5 ms centred moving
-  average, `value @ time (MLM value @ time)`.
+  average, `value @ time (MLM value @ time)`; in the CSV `Pn_err_f01`, `Pn_err_f05`: the filtered
+  peak over the MLM's through the same filter, less 1 (rows of the earlier session lack them).
 * `root_over_wagner_8_20ms`: where the wall-pressure peak is along face 0 over Wagner's root
   s = k zeta / cos(beta) at the run's own apex depth (median of 8-20 ms). `Pn_zetaW_over_zeta`: the apex
   depth at which Wagner's root reaches the sensor over the run's apex depth at the sensor's 0.1 ms
@@ -393,6 +434,9 @@ the same filter, on the probe times):
   `particle_*`: the particle nearest P3 in the particle frame nearest the peak (`frame_dt_ms` off):
   its pressure, its distance from the face in dx, its neighbours within 2 dx (about 12 in the bulk);
   `particles_on_face_ahead`: particles within 1.5 dx of face 0 further along it than P3 (a sheet ahead).
+  `contact_*`: in the same frame, the particles within 1 dx of the face and 3 dx of P3 along it: how
+  many, their most negative normal velocity relative to the body [m/s] (< 0: towards the face) and
+  the range of their pressures.
 * `accel_saw_*`: body acceleration [m/s^2] (y up) averaged over 5-20 ms by phase in the MLS cycle:
   the first step after a re-initialisation, the last before one, and the drop over the mean;
   `Pn_saw_drop_over_mean`: the same drop of the sensor, over its samples above 5 kPa.
@@ -430,11 +474,19 @@ def main(argv=None) -> int:
     if not rows:
         print("no completed runs", file=sys.stderr)
         return 1
-    write_table(rows, args.out, markdown=False)
     cpu = cpu_model()
+    for row in rows:
+        row["cpu"] = cpu
+    # a run analysed now replaces its row; the rows of runs not analysed now stay as measured
+    update_table(rows, Path(f"{args.out}.csv"), key=("run",))
+    _columns, rows = read_table(Path(f"{args.out}.csv"))
+    order = {name: k for k, (name, _r, _s) in enumerate(RUNS)}
+    rows.sort(key=lambda r: order.get(r["run"], len(order)))
+    chosen = [r for r in RUNS if r[0] in {row["run"] for row in rows}]
     md = ["# Free-drop wedge15: what the hull-pressure spikes and the early deceleration peak are (issue 31)\n",
           f"`python tools/wedge_spikes.py` (runs in `{args.runs_dir}`): `warpsph scene wedge15 --resolution R "
-          + " ".join(COMMON) + f"` plus each run's `--set`. CPU: {cpu}, two threads.\n",
+          + " ".join(COMMON) + "` plus each run's `--set`; two threads, the CPU in each row of the CSV "
+          "(rows without one: AMD EPYC, an earlier session; the `contact_*` columns are newer than those rows).\n",
           "Runs: " + "; ".join(f"`{n}`: {r} /m" + (", " + ", ".join(f"`{s}`" for s in sets) if sets else "")
                                for n, r, sets in chosen) + ".\n",
           "## Sensor peaks against the MLM\n", markdown_table(_peak_rows(rows), PEAK_COLUMNS),

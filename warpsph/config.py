@@ -110,9 +110,16 @@ class NumericsSpec:
     smoothing: str = spec("gaussian", choices=("gaussian", "wendland"), doc="smoothing function W")
     h_over_dx: float = spec(1.33, lo=0.8, hi=3.0, doc="smoothing length h / dx")
     alpha: float = spec(0.03, lo=0.0, hi=2.0, doc="artificial viscosity alpha (eq. 12)")
+    alpha_body_factor: float = spec(1.0, lo=0.0, hi=100.0,
+                                    doc="alpha between the water and a body's mirror ghosts, as a multiple of alpha "
+                                        "(DualSPHysics' ViscoBoundFactor; 1: the same alpha)")
     beta: float = spec(0.0, lo=0.0, hi=4.0, doc="artificial viscosity beta (eq. 12)")
     eps: float = spec(0.01, lo=0.0, lo_open=True, hi=1.0, doc="epsilon of mu_ab (eq. 13)")
     delta: float = spec(0.0, lo=0.0, hi=1.0, doc="density diffusion coefficient (delta-SPH, not in the paper; 0: off)")
+    delta_form: str = spec("hydrostatic", choices=("hydrostatic", "renormalised"),
+                           doc="delta-SPH's density difference: less its hydrostatic part (Fourtakas et al. 2019) or "
+                               "less its linear part from renormalised gradients, over the fluid's pairs (Antuono "
+                               "et al. 2010; one more neighbour pass)")
     shifting: float = spec(0.0, lo=0.0, hi=10.0,
                            doc="particle shifting coefficient A (Sun et al. 2017 / Skillen et al. 2013, not in the paper; 0: off)")
     integrator: str = spec("predictor_corrector", choices=("predictor_corrector", "verlet", "pec"),
@@ -750,6 +757,13 @@ def validate_scene(scene: Scene) -> None:
     if scene.fluid.viscosity > 0.0 and scene.bodies:
         raise SceneError("scene field 'fluid.viscosity': the laminar viscosity is not coupled to bodies; "
                          "allowed with bodies: 0 (artificial viscosity only)")
+    num = scene.numerics
+    if num.delta_form != "hydrostatic" and num.delta <= 0.0:
+        raise SceneError(f"scene field 'numerics.delta_form': {_show(num.delta_form)} shapes the density diffusion, "
+                         f"which is off (numerics.delta = 0); set numerics.delta > 0 (e.g. 0.1) or leave delta_form out")
+    if num.alpha_body_factor != 1.0 and num.alpha <= 0.0:
+        raise SceneError("scene field 'numerics.alpha_body_factor': a multiple of numerics.alpha, which is 0; "
+                         "set numerics.alpha > 0 or leave alpha_body_factor out")
     _check_refinement(scene)
     _check_air(scene)
     _check_vertex_pairs(scene.bodies)

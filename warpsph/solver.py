@@ -15,6 +15,7 @@ import warp as wp
 from .bodies import BodyState, device_faces, empty_faces, face_bins
 from .kernels import bodies as body_kernels
 from .kernels import coupling, ghosts, mls, rates, reduce, shifting, smoothing, viscosity
+from .kernels import diffusion as diffusion_kernels
 from .kernels.neighbours import NeighbourSet
 from .launches import LaunchCache, ThreadTeam, host_filler, host_reader, run_slices, slices
 from .model import Model
@@ -41,8 +42,10 @@ class Solver:
         self.n_bodies = len(model.bodies.names) if self.has_bodies else 0
         # the rates pass's terms; the pass itself is specialised per evaluation (_rates_kernel)
         self.multiphase = len(model.phase_eos) > 1  # air beside the water (warpsph/phases.py)
+        diffusion = model.scene.numerics.delta > 0.0
+        self.renormalised = diffusion and model.scene.numerics.delta_form == "renormalised"
         self._rate_terms = dict(viscosity=model.artificial_viscosity, body_coupling=self.has_bodies,
-                                diffusion=model.scene.numerics.delta > 0.0, multiphase=self.multiphase)
+                                diffusion=diffusion, multiphase=self.multiphase, renormalised=self.renormalised)
         self.body_faces = empty_faces(dev)
         self.wall_force = wp.zeros(1, dtype=wp.vec2, device=dev)
         self.no_body_pos = wp.zeros(1, dtype=wp.vec2, device=dev)
@@ -62,6 +65,12 @@ class Solver:
             # explicit diffusion limit of the laminar term, dt <= 0.125 h^2 / nu (Morris et al. 1997)
             self.dt_viscous = 0.125 * model.h * model.h / self.nu
         self.exp_table = wp.array(smoothing.exp_table(), dtype=float, device=dev)  # the rates pass's exp(-q^2)
+        # delta-SPH's renormalised density gradients, in cell order (kernels/diffusion.py), or a placeholder
+        self.density_gradient = wp.zeros(n if self.renormalised else 1, dtype=wp.vec2, device=dev)
+        if self.renormalised:
+            self.density_gradient_kernel = diffusion_kernels.renormalised_density_gradient_kernel(sm)
+            e = model.eos
+            self.hydrostatic_density_gradient = wp.vec2(*(e.rho0 / (e.c0 * e.c0) * model.gravity[i] for i in range(2)))
         self.mls_kernel = mls.mls_density_kernel(sm, multiphase=self.multiphase)
         self.has_shifting = model.scene.numerics.shifting > 0.0
         self.inv_w_at_dx = 0.0
@@ -152,10 +161,13 @@ class Solver:
             for clear in self._clear_force_rows:
                 clear(0)
         cell_ordered = self.neighbours.cell_ordered
+        if self.renormalised:
+            self._launch_sliced(self.density_gradient_kernel, [cell_ordered, m.h, m.radius, self.exp_table,
+                                                               self.hydrostatic_density_gradient, self.density_gradient])
         inputs = [cell_ordered, m.eos, m.h, m.radius, num.alpha, num.beta, num.eps, num.delta, m.gravity,
                   self.rate_rows, self.signal_speed, self.written_end, self.body_force_rows, self.body_faces,
                   body.pos if body is not None else self.no_body_pos, self.wall_force_rows, self.shifting_sums,
-                  self.inv_w_at_dx, self.exp_table]
+                  self.inv_w_at_dx, self.exp_table, self.density_gradient, num.alpha * num.alpha_body_factor]
         with_shifting = self.has_shifting and last_of_step
         self._launch_sliced(self._rates_kernel(with_shifting, takes_time_step), inputs, slot=True)
         self._shifting_sums_taken = with_shifting

@@ -322,3 +322,15 @@ def test_bad_air_names_the_field(overrides, fragment):
     with pytest.raises(SceneError) as err:
         scene_from_dict(tank_dict(), overrides)
     assert fragment in str(err.value)
+
+
+@pytest.mark.parametrize("overrides,fragment", [
+    (["numerics.delta_form=renormalised"], "'numerics.delta_form': 'renormalised' shapes the density diffusion"),
+    (["numerics.delta_form=laplacian", "numerics.delta=0.1"],
+     "'numerics.delta_form': 'laplacian' is not allowed; choose one of: hydrostatic, renormalised"),
+    (["numerics.alpha=0", "numerics.alpha_body_factor=10"], "'numerics.alpha_body_factor': a multiple of numerics.alpha"),
+])
+def test_diffusion_and_body_viscosity_errors_name_the_field(overrides, fragment):
+    with pytest.raises(SceneError) as err:
+        scene_from_dict(tank_dict(), overrides)
+    assert fragment in str(err.value)

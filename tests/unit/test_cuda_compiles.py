@@ -25,7 +25,7 @@ def _nvrtc_archs() -> set:
 # pass, probes and the body monitor (wedge15); laminar viscosity over a no-slip floor and the front
 # probe (dambreak_square); boundary particles and a second body (catamaran); the paper's
 # predictor-corrector, pressure probes and wave gauges (dambreak); Verlet (tank); air (catamaran_air);
-# body_contact "touch" (wedge15_cv)
+# body_contact "touch" (wedge15_cv); delta-SPH's renormalised gradients (wedge25)
 CASES = {
     "wedge15": ["numerics.resolution=30", "numerics.shifting=6"],
     "dambreak_square": ["numerics.resolution=10/a"],
@@ -36,6 +36,7 @@ CASES = {
     "catamaran_air": ["numerics.resolution=30", "numerics.reinit_every=5"],
     # ghosts only where the water touches the body: its coverage and contact kernels
     "wedge15_cv": ["numerics.resolution=30", "numerics.body_contact=touch"],
+    "wedge25": ["numerics.resolution=30", "numerics.delta=0.1", "numerics.delta_form=renormalised"],
 }
 
 

@@ -5,6 +5,7 @@ import warp as wp
 
 from warpsph.bodies import empty_faces
 from warpsph.initial import lattice, tait_b
+from warpsph.kernels.diffusion import renormalised_density_gradient_kernel
 from warpsph.kernels.eos import TaitEOS, tait_pressure  # noqa: F401
 from warpsph.kernels.rates import continuity_momentum_kernel, sum_rate_rows
 from warpsph.kernels.shifting import shifting_sums
@@ -20,13 +21,14 @@ def _eos(c0=20.0):
 
 
 def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0,
-           slices=1, with_signal=False, cells_margin=1, with_dt=False, time_step=True):
+           slices=1, with_signal=False, cells_margin=1, with_dt=False, time_step=True, renormalised=False):
     """The kernel as the solver runs it: on the set in cell order (`cells_margin`: spare cells
     of the grid around the points; negative: points beyond it), `slices` launches over
     contiguous ranges, each adding to its own row, then the rows summed. `with_signal`: also each
     particle's largest c + |mu_ab| over the pairs it evaluated; `with_dt`: that, the time-step
     limit taken with the sum, and the sound speeds, all in the state's order. `time_step` False:
-    the pass and the sum specialised without the limit (the predictor-corrector's corrector)."""
+    the pass and the sum specialised without the limit (the predictor-corrector's corrector).
+    `renormalised`: delta-SPH's renormalised form, its gradients taken first (kernels/diffusion.py)."""
     radius = sm.support * h
     nb, grid = neighbour_set(x, v=v, rho=rho, m=m, p=p, radius=radius)
     n = len(x)
@@ -36,7 +38,14 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     acc = wp.zeros(n, dtype=wp.vec2)
     signal = wp.zeros(n, dtype=float)
     bf = wp.zeros((slices, 1), dtype=wp.vec2)
-    kernel = continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0, time_step=time_step)
+    kernel = continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0, time_step=time_step,
+                                        renormalised=renormalised)
+    table = wp.array(exp_table(), dtype=float)
+    gradient = wp.zeros(n if renormalised else 1, dtype=wp.vec2)
+    if renormalised:
+        e = _eos()
+        wp.launch(renormalised_density_gradient_kernel(sm), dim=n,
+                  inputs=[cs, h, radius, table, wp.vec2(*(e.rho0 / e.c0**2 * np.asarray(gravity))), gradient, 0])
     edges = np.linspace(0, n, slices + 1).astype(int)
     row_first = wp.array(edges[:-1], dtype=int)
     written_end = wp.zeros(slices, dtype=int)
@@ -44,7 +53,7 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
         wp.launch(kernel, dim=int(last - first),
                   inputs=[cs, _eos(), h, radius, alpha, beta, 0.01, delta, wp.vec2(*gravity), rate_rows, signal, written_end, bf,
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((slices, 1), dtype=wp.vec2),
-                          shifting_sums(slices, 1, "cpu"), 0.0, wp.array(exp_table(), dtype=float), slot, int(first)])
+                          shifting_sums(slices, 1, "cpu"), 0.0, table, gradient, alpha, slot, int(first)])
     wp.launch(running_max, dim=1, inputs=[written_end])
     dt_min = wp.full(1, 1.0e30, dtype=float)
     wp.launch(sum_rate_rows, dim=n, inputs=[rate_rows, row_first, written_end, cs.index, wp.vec2(*gravity), signal, h,
@@ -215,6 +224,72 @@ def test_density_diffusion_leaves_hydrostatic_density_alone_and_smooths_a_layer(
     d2, _ = _rates(sm, x, np.zeros((n, 2)), bumped, rho * dx * dx, np.zeros(n), 1.33 * dx, viscosity=False,
                    gravity=(0.0, -g), delta=0.1)
     assert np.all(d2[layer & inside] < 0) and np.all(d2[inside & ~layer & (np.abs(x[:, 1] - 0.155) < 1.5 * dx)] > 0)
+
+
+DX_LATTICE = 0.01
+
+
+def _renormalised_gradients(sm, x, rho, h, gravity=(0.0, -9.81), c0=20.0):
+    """kernels/diffusion.py's <grad rho>^L of each point (all fluid, V = m / rho = dx^2), in the
+    state's order."""
+    radius = sm.support * h
+    n = len(x)
+    nb, grid = neighbour_set(x, rho=rho, m=rho * DX_LATTICE**2, radius=radius)
+    cs = in_cell_order(nb, x, radius, _eos(c0))
+    gradient = wp.zeros(n, dtype=wp.vec2)
+    wp.launch(renormalised_density_gradient_kernel(sm), dim=n,
+              inputs=[cs, h, radius, wp.array(exp_table(), dtype=float),
+                      wp.vec2(*(1000.0 / c0**2 * np.asarray(gravity))), gradient, 0])
+    out = np.empty((n, 2))
+    out[cs.index.numpy()[:n]] = gradient.numpy()
+    return out
+
+
+def test_renormalised_density_gradient_is_exact_for_a_linear_field_where_the_support_is_cut():
+    """<grad rho>^L (kernels/diffusion.py, eq. 1) of a linear density field is the field's gradient
+    at every particle of a square patch, its edges and corners included, where the plain SPH
+    gradient reads about half of it (a missing or transposed L_a fails here). A particle with one
+    neighbour (M_a of rank one) falls back to the hydrostatic gradient rho0 g / c0^2."""
+    sm = SMOOTHING_FUNCTIONS["gaussian"]
+    dx = DX_LATTICE
+    x = lattice(0, 0.2, 0, 0.2, dx)
+    x = x + np.random.default_rng(3).uniform(-0.1, 0.1, x.shape) * dx
+    slope = np.array([40.0, -25.0])  # kg/m^4: not the hydrostatic direction
+    gradient = _renormalised_gradients(sm, x, 1000.0 + x @ slope, 1.33 * dx)
+    assert np.abs(gradient - slope).max() < 2e-3 * np.linalg.norm(slope)
+    pair = np.array([[0.0, 0.0], [dx, 0.0]])
+    lone = _renormalised_gradients(sm, pair, 1000.0 + pair @ slope, 1.33 * dx, gravity=(0.0, -9.81), c0=20.0)
+    np.testing.assert_allclose(lone, [[0.0, -1000.0 * 9.81 / 400.0]] * 2, rtol=1e-5)
+
+
+def test_renormalised_density_diffusion_leaves_any_linear_density_alone_at_a_free_surface():
+    """delta-SPH's renormalised form (numerics.delta_form, eq. 2 of kernels/diffusion.py) adds
+    nothing for a linear density field whatever its direction, at the patch's edges too, where the
+    hydrostatic form, which removes only the hydrostatic part, moves mass across the cut support:
+    the error that drains a slam's spray root. Both still pull a dense layer back."""
+    sm = SMOOTHING_FUNCTIONS["gaussian"]
+    dx, c0 = DX_LATTICE, 20.0
+    x = lattice(0, 0.2, 0, 0.2, dx)
+    n = len(x)
+    h = 1.33 * dx
+    rho = 1000.0 + x @ np.array([40.0, -25.0])
+    m = rho * dx * dx
+    zero = np.zeros((n, 2))
+    d0, _ = _rates(sm, x, zero, rho, m, np.zeros(n), h, viscosity=False, gravity=(0.0, -9.81))
+    d_hydro, _ = _rates(sm, x, zero, rho, m, np.zeros(n), h, viscosity=False, gravity=(0.0, -9.81), delta=0.1)
+    d_renorm, _ = _rates(sm, x, zero, rho, m, np.zeros(n), h, viscosity=False, gravity=(0.0, -9.81), delta=0.1,
+                         renormalised=True)
+    edge = np.any((x < 1.5 * dx) | (x > 0.2 - 1.5 * dx), axis=1)
+    spurious = np.abs(d_hydro - d0)[edge].max()
+    assert spurious > 1.0  # kg/m^3/s: the hydrostatic form's flux across the cut
+    assert np.abs(d_renorm - d0).max() < 1e-3 * spurious
+    layer = np.abs(x[:, 1] - 0.105) < 0.5 * dx
+    inside = np.all((x > 0.05) & (x < 0.15), axis=1)
+    bumped = rho + np.where(layer, 10.0, 0.0)
+    d_bump, _ = _rates(sm, x, zero, bumped, m, np.zeros(n), h, viscosity=False, gravity=(0.0, -9.81), delta=0.1,
+                       renormalised=True)
+    near = inside & ~layer & (np.abs(x[:, 1] - 0.105) < 1.5 * dx)
+    assert np.all((d_bump - d0)[layer & inside] < 0) and np.all((d_bump - d0)[near] > 0)
 
 
 def test_time_step_limit_taken_with_the_rates():

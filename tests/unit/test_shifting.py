@@ -38,7 +38,8 @@ def _shift_in_slices(sm, cs, n_fluid, radius, coefficient, x, v, rho, parts=3, s
                   inputs=[cs, TaitEOS(), H, radius, 0.1, 0.0, 0.01, 0.0, wp.vec2(0.0, 0.0), rate_rows,
                           wp.zeros(n_fluid, dtype=float), written_end, wp.zeros((rows, 1), dtype=wp.vec2),
                           empty_faces("cpu"), wp.zeros(1, dtype=wp.vec2), wp.zeros((rows, 1), dtype=wp.vec2),
-                          sums, 1.0 / float(sm.w(DX, H)), wp.array(exp_table(), dtype=float), k, first])
+                          sums, 1.0 / float(sm.w(DX, H)), wp.array(exp_table(), dtype=float),
+                          wp.zeros(1, dtype=wp.vec2), 0.1, k, first])
     if not shifting:
         return rate_rows.numpy()
     wp.launch(running_max, dim=1, inputs=[written_end])
