@@ -108,6 +108,11 @@ RUNS = [
     ("r150_touch_abody3", 150, ["numerics.body_contact=touch", "numerics.alpha_body_factor=3"]),
     ("r150_touch_abody5", 150, ["numerics.body_contact=touch", "numerics.alpha_body_factor=5"]),
     ("r150_touch", 150, ["numerics.body_contact=touch"]),
+    # how far round-off alone moves the sensors: rho0 moved by parts in a million
+    ("r100_rho1e-6", 100, ["fluid.density=1000.001"]),
+    ("r150_rho2e-6", 150, ["fluid.density=1000.002"]),
+    ("r150_rho-1e-6", 150, ["fluid.density=999.999"]),
+    ("r250_rho1e-6", 250, ["fluid.density=1000.001"]),
 ]
 WINDOWS = (0.0, 1.0e-4, 5.0e-4)  # s; 0: raw
 WET_LEVEL = 2.0e3  # Pa: a wall bin counts as wetted above this (0.5 ms average)
