@@ -52,7 +52,7 @@ def summary(members: list[dict]) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scene", default="wedge15", choices=["wedge15", "wedge25"])
+    ap.add_argument("--scene", default="wedge15", choices=["wedge15", "wedge25", "wedge15_refined"])
     ap.add_argument("--resolution", action="append", type=float, help="default: 100")
     ap.add_argument("--members", type=int, default=4, help=f"runs per resolution (at most {len(OFFSETS_PPM)})")
     ap.add_argument("--label", default="default", help="the setting's name in the table")
