@@ -21,14 +21,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-from refinement_wedge import SLAM_ONLY, scores
+from refinement_wedge import SLAM_ONLY, run_scored, scores
 from tables import cpu_model, update_study
 
 from warpsph import neighbours
 from warpsph.config import load_scene_file
-from warpsph.runner import run
 from warpsph.scenes import scene_path
-from warpsph.validate import validate_run
 
 RESULTS = Path(__file__).parent / "results"
 DEFAULT_RUNS = {"wedge15_cv": (50.0, 100.0, 150.0), "wedge15": (100.0, 150.0), "wedge15_refined": (100.0,),
@@ -63,9 +61,7 @@ def main(argv=None) -> int:
             for contact in args.contact or ["reach", "touch"]:
                 sets = [*SLAM_ONLY[base.bodies[0].motion], f"numerics.resolution={res}",
                         f"numerics.body_contact={contact}", *args.set]
-                out = args.work / f"{name}_{contact}_{res:g}"
-                result = run(load_scene_file(scene_path(name), sets), out, progress=False, overwrite=True, usd=False)
-                metrics, _rows = validate_run(name, out, plots=False)
+                result, metrics = run_scored(name, sets, args.work / f"{name}_{contact}_{res:g}")
                 row = {"scene": name, "contact": contact,
                        "dry_wet": f"{args.dry:g} / {args.wet:g}" if contact == "touch" else "",
                        "sets": " ".join(args.set), "resolution": f"{res:g}",

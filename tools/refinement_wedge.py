@@ -41,6 +41,14 @@ def refinement_sets(scene) -> list[str]:
             f"refinement.follows={wedge.name}"]
 
 
+def run_scored(name: str, sets: list[str], out: Path):
+    """The named scene with `sets`, run into `out` as `warpsph scene` runs it (no USD), and scored
+    as `warpsph validate` scores it: (the run's result, its metrics)."""
+    result = run(load_scene_file(scene_path(name), sets), out, progress=False, overwrite=True, usd=False)
+    metrics, _rows = validate_run(name, out, plots=False)
+    return result, metrics
+
+
 def scores(metrics: dict) -> dict:
     if "free_drop" in metrics:
         mlm = metrics["free_drop"]["mlm"]
@@ -75,10 +83,7 @@ def main(argv=None) -> int:
             sets = [*SLAM_ONLY[base.bodies[0].motion], f"numerics.resolution={res}", *args.set]
             if CASES[case]:
                 sets += [*refinement_sets(base), f"refinement.time_step={CASES[case]}"]
-            scene = load_scene_file(scene_path(name), sets)
-            out = args.work / f"{name}_{case}_{res:g}"
-            result = run(scene, out, progress=False, overwrite=True, usd=False)
-            metrics, _rows = validate_run(name, out, plots=False)
+            result, metrics = run_scored(name, sets, args.work / f"{name}_{case}_{res:g}")
             label = f"{res:g} / {RATIO * res:g}" if CASES[case] else f"{res:g}"
             row = {"scene": name, "case": case, "resolution": label, "sets": " ".join(args.set),
                    "particles": result.particle_count, "steps": result.steps, "wall_s": round(result.wall_time_s, 1),

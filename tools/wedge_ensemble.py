@@ -23,13 +23,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-from refinement_wedge import SLAM_ONLY, scores
+from refinement_wedge import SLAM_ONLY, run_scored, scores
 from tables import cpu_model, markdown_table, read_table, update_table
 
 from warpsph.config import load_scene_file
-from warpsph.runner import run
 from warpsph.scenes import scene_path
-from warpsph.validate import validate_run
 
 RESULTS = Path(__file__).parent / "results"
 KEY = ("scene", "label", "resolution", "member")
@@ -78,9 +76,7 @@ def run_ensembles(args) -> None:
             rho0 = base.fluid.density * (1.0 + ppm * 1e-6)
             sets = [*SLAM_ONLY[base.bodies[0].motion], f"numerics.resolution={res}", *args.set,
                     f"fluid.density={rho0!r}"]
-            out = args.work / f"{args.scene}_{args.label}_{res:g}_{member}"
-            result = run(load_scene_file(scene_path(args.scene), sets), out, progress=False, overwrite=True, usd=False)
-            metrics, _rows = validate_run(args.scene, out, plots=False)
+            result, metrics = run_scored(args.scene, sets, args.work / f"{args.scene}_{args.label}_{res:g}_{member}")
             row = {"scene": args.scene, "label": args.label, "sets": " ".join(args.set), "resolution": f"{res:g}",
                    "member": str(member), "rho0_ppm": ppm, "wall_s": round(result.wall_time_s, 1),
                    **scores(metrics), "cpu": cpu_model()}

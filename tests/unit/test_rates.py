@@ -20,6 +20,16 @@ def _eos(c0=20.0):
     return e
 
 
+def _density_gradients(sm, cs, n, h, table, gravity, eos):
+    """kernels/diffusion.py's <grad rho>^L of the n fluid particles of the set `cs`, in cell order,
+    the hydrostatic gradient rho0 g / c0^2 of `eos` where M_a is near singular."""
+    gradient = wp.zeros(n, dtype=wp.vec2)
+    hydrostatic = wp.vec2(*(eos.rho0 / eos.c0**2 * np.asarray(gravity)))
+    wp.launch(renormalised_density_gradient_kernel(sm), dim=n,
+              inputs=[cs, h, sm.support * h, table, hydrostatic, gradient, 0])
+    return gradient
+
+
 def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1, beta=0.2, delta=0.0,
            slices=1, with_signal=False, cells_margin=1, with_dt=False, time_step=True, renormalised=False):
     """The kernel as the solver runs it: on the set in cell order (`cells_margin`: spare cells
@@ -41,11 +51,7 @@ def _rates(sm, x, v, rho, m, p, h, viscosity=True, gravity=(0.0, 0.0), alpha=0.1
     kernel = continuity_momentum_kernel(sm, viscosity, False, diffusion=delta > 0, time_step=time_step,
                                         renormalised=renormalised)
     table = wp.array(exp_table(), dtype=float)
-    gradient = wp.zeros(n if renormalised else 1, dtype=wp.vec2)
-    if renormalised:
-        e = _eos()
-        wp.launch(renormalised_density_gradient_kernel(sm), dim=n,
-                  inputs=[cs, h, radius, table, wp.vec2(*(e.rho0 / e.c0**2 * np.asarray(gravity))), gradient, 0])
+    gradient = _density_gradients(sm, cs, n, h, table, gravity, _eos()) if renormalised else wp.zeros(1, dtype=wp.vec2)
     edges = np.linspace(0, n, slices + 1).astype(int)
     row_first = wp.array(edges[:-1], dtype=int)
     written_end = wp.zeros(slices, dtype=int)
@@ -236,10 +242,7 @@ def _renormalised_gradients(sm, x, rho, h, gravity=(0.0, -9.81), c0=20.0):
     n = len(x)
     nb, grid = neighbour_set(x, rho=rho, m=rho * DX_LATTICE**2, radius=radius)
     cs = in_cell_order(nb, x, radius, _eos(c0))
-    gradient = wp.zeros(n, dtype=wp.vec2)
-    wp.launch(renormalised_density_gradient_kernel(sm), dim=n,
-              inputs=[cs, h, radius, wp.array(exp_table(), dtype=float),
-                      wp.vec2(*(1000.0 / c0**2 * np.asarray(gravity))), gradient, 0])
+    gradient = _density_gradients(sm, cs, n, h, wp.array(exp_table(), dtype=float), gravity, _eos(c0))
     out = np.empty((n, 2))
     out[cs.index.numpy()[:n]] = gradient.numpy()
     return out
@@ -268,7 +271,7 @@ def test_renormalised_density_diffusion_leaves_any_linear_density_alone_at_a_fre
     hydrostatic form, which removes only the hydrostatic part, moves mass across the cut support:
     the error that drains a slam's spray root. Both still pull a dense layer back."""
     sm = SMOOTHING_FUNCTIONS["gaussian"]
-    dx, c0 = DX_LATTICE, 20.0
+    dx = DX_LATTICE
     x = lattice(0, 0.2, 0, 0.2, dx)
     n = len(x)
     h = 1.33 * dx
